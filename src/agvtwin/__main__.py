@@ -1,0 +1,5 @@
+"""``python -m agvtwin`` runs the command-line interface."""
+
+from agvtwin.cli import main
+
+main()

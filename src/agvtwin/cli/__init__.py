@@ -1,0 +1,36 @@
+"""The ``agvtwin`` command.
+
+Each subcommand lives in a module of its own; this one assembles them and turns the project's
+own errors into one line on stderr and exit status 2, without a traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from agvtwin.cli import bench, floor
+from agvtwin.errors import AgvtwinError
+
+app = typer.Typer(
+    name="agvtwin",
+    help="Digital-twin-assisted fleet controller for AGVs: from a map image to the floor graph.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+app.command(name="floor")(floor.floor_command)
+app.add_typer(bench.app, name="bench")
+
+
+def main() -> None:
+    """Run the CLI; user errors exit with status 2 and one line on stderr.
+
+    Usage errors (an unknown option, a value of the wrong type) are typer's, also status 2.
+    """
+    try:
+        app()
+    except AgvtwinError as exc:
+        print(f"agvtwin: error: {exc}", file=sys.stderr)
+        sys.exit(2)

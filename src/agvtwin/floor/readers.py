@@ -1,0 +1,45 @@
+"""One entry point that reads any floor map agvtwin knows, chosen by the file's suffix."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from agvtwin.errors import MapError
+from agvtwin.floor.grid import OccupancyGrid, Pose
+from agvtwin.floor.movingai import read_movingai_map
+from agvtwin.floor.rosmap import read_image_map, read_ros_map
+
+
+def read_map(
+    path: Path, resolution: float | None = None, origin: Pose | None = None
+) -> OccupancyGrid:
+    """Read a floor map.
+
+    Args:
+        path: a ROS map_server YAML (``.yaml``/``.yml``), a MovingAI ``.map``, or a plain image
+            (PGM, PNG, ...), which then needs ``resolution``.
+        resolution: metres per pixel of a plain image, or metres per cell of a MovingAI map
+            (default 1.0). Ignored for a YAML map, which names its own.
+        origin: world pose of the lower-left corner, for a plain image or a MovingAI map.
+
+    Raises:
+        MapError: if the file is missing, unreadable, or a plain image has no resolution.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise MapError(f"{path}: no such file")
+    if path.is_dir():
+        raise MapError(f"{path}: is a directory; give a map file (.yaml, .map, .pgm or .png)")
+    suffix = path.suffix.lower()
+    if suffix in (".yaml", ".yml"):
+        return read_ros_map(path)
+    if suffix == ".map":
+        return read_movingai_map(path, cell_size=resolution or 1.0, origin=origin or Pose())
+    if resolution is None:
+        raise MapError(
+            f"{path}: a plain image needs --resolution (metres per pixel), or give the ROS map "
+            "YAML that names it"
+        )
+    if not resolution > 0:
+        raise MapError(f"{path}: --resolution must be > 0 metres per pixel, got {resolution}")
+    return read_image_map(path, resolution=resolution, origin=origin or Pose())

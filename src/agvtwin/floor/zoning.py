@@ -1,0 +1,275 @@
+"""Cutting the floor into square zones (the paper's Fig. 2).
+
+A zone is free only when an AGV can stand in it: at least ``free_fraction`` of its pixels must be
+free, and unknown pixels count as occupied. Zone ``(a, b)`` is row ``a`` (from the top) and
+column ``b``. The zone lattice starts at the image's top-left pixel, shifted by ``phase`` pixels,
+and the result is cropped to the bounding rectangle of the free zones (the floor's covering
+rectangle of section IV.B); MovingAI maps keep their own cells as zones, uncropped.
+
+This is a memory-bound job over up to 10^8 pixels, so every step is a whole-array reduction:
+the minimum over each band of ``k`` image rows, then over each run of ``k`` columns.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from agvtwin.errors import EmptyFloorError, ParameterError
+from agvtwin.floor.grid import OccupancyGrid, Pose
+
+CHUNK_ZONE_ROWS = 64
+
+
+@dataclass(frozen=True)
+class ZoneGeometry:
+    """Where the zones lie in the world.
+
+    Attributes:
+        rows: number of zone rows ``n``.
+        cols: number of zone columns ``m``.
+        zone_size: side of a zone in metres.
+        corner: world pose of the top-left corner of zone ``(0, 0)``; its yaw is the direction
+            of increasing column ``b``; increasing row ``a`` points 90 degrees clockwise of it.
+    """
+
+    rows: int
+    cols: int
+    zone_size: float
+    corner: Pose
+
+    def centres(
+        self, a: ArrayLike, b: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """World coordinates (metres) of the centres of zones ``(a, b)``."""
+        fa = np.asarray(a, dtype=np.float64)
+        fb = np.asarray(b, dtype=np.float64)
+        return self.corner.apply((fb + 0.5) * self.zone_size, -(fa + 0.5) * self.zone_size)
+
+    def locate(self, x: ArrayLike, y: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """Zone ``(a, b)`` that contains world points; may lie outside ``rows x cols``."""
+        lx, ly = self.corner.invert(x, y)
+        return (
+            np.floor(-ly / self.zone_size).astype(np.int64),
+            np.floor(lx / self.zone_size).astype(np.int64),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class ZoneGrid:
+    """The zones of a floor: which are free, and where they lie in the map image.
+
+    Attributes:
+        free: ``(n, m)`` boolean array, True for free zones.
+        zone_px: side of a zone in map pixels.
+        row0: pixel row of the top edge of zone row 0 (negative when the lattice is shifted).
+        col0: pixel column of the left edge of zone column 0.
+        geometry: the zones in world coordinates.
+    """
+
+    free: NDArray[np.bool_]
+    zone_px: int
+    row0: int
+    col0: int
+    geometry: ZoneGeometry
+
+    @property
+    def zone_size(self) -> float:
+        """Side of a zone in metres."""
+        return self.geometry.zone_size
+
+
+def zone_pixels(zone_size: float, resolution: float) -> int:
+    """Whole pixels per zone side for a zone size in metres.
+
+    A zone that is not a whole number of pixels is rounded to the nearest one, and the effective
+    zone size (``zone_px * resolution``) is what the floor model reports.
+
+    Raises:
+        ParameterError: if the zone size is not positive or smaller than one pixel.
+    """
+    if not (isinstance(zone_size, (int, float)) and math.isfinite(zone_size) and zone_size > 0):
+        raise ParameterError(f"zone size must be a positive number of metres, got {zone_size}")
+    ratio = zone_size / resolution
+    if ratio < 1 - 1e-9:
+        raise ParameterError(
+            f"zone size {zone_size} m is smaller than one pixel of this map ({resolution} m); "
+            f"use --zone-size {resolution} or more"
+        )
+    return max(1, round(ratio))
+
+
+def zone_grid(
+    grid: OccupancyGrid,
+    zone_size: float = 1.0,
+    free_fraction: float = 1.0,
+    crop: bool | None = None,
+    phase: tuple[int, int] = (0, 0),
+) -> ZoneGrid:
+    """Cut a map into zones and mark each free or not.
+
+    Args:
+        grid: the map.
+        zone_size: zone side in metres (rounded to whole pixels, see :func:`zone_pixels`).
+        free_fraction: share of a zone's pixels that must be free for the zone to be free.
+        crop: crop to the free zones' bounding rectangle; default: yes, except for maps whose
+            cells are zones already (MovingAI).
+        phase: pixel offset ``(rows, cols)`` of the zone lattice, each in ``[0, zone_px)``.
+
+    Raises:
+        ParameterError: for a bad zone size, fraction or phase.
+        EmptyFloorError: if no zone is free.
+    """
+    k = zone_pixels(zone_size, grid.resolution)
+    if not 0 < free_fraction <= 1:
+        raise ParameterError(f"free fraction must be in (0, 1], got {free_fraction}")
+    if not all(0 <= p < k for p in phase):
+        raise ParameterError(f"phase {phase} must lie in [0, {k}) pixels")
+    crop = not grid.cells_are_zones if crop is None else crop
+    if free_fraction >= 1.0:
+        free = _all_free_zones(grid.levels, grid.free_min, k, phase)
+    else:
+        free = _mostly_free_zones(grid.free_mask(), k, phase, free_fraction)
+    row0 = phase[0] - k if phase[0] else 0
+    col0 = phase[1] - k if phase[1] else 0
+    if not free.any():
+        raise EmptyFloorError(
+            f"{grid.source}: no free zone at zone size {k * grid.resolution:g} m and free "
+            f"fraction {free_fraction:g}; try a smaller --zone-size or a lower --free-fraction"
+        )
+    zones = make_zone_grid(grid, free, k, row0, col0)
+    return crop_to_free(grid, zones) if crop else zones
+
+
+def crop_to_free(grid: OccupancyGrid, zones: ZoneGrid) -> ZoneGrid:
+    """The zones cut down to the bounding rectangle of the free ones."""
+    rows = np.flatnonzero(zones.free.any(axis=1))
+    cols = np.flatnonzero(zones.free.any(axis=0))
+    if not rows.size:
+        return zones
+    free = zones.free[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1]
+    k = zones.zone_px
+    return make_zone_grid(
+        grid, free, k, zones.row0 + int(rows[0]) * k, zones.col0 + int(cols[0]) * k
+    )
+
+
+def make_zone_grid(
+    grid: OccupancyGrid, free: NDArray[np.bool_], k: int, row0: int, col0: int
+) -> ZoneGrid:
+    """A :class:`ZoneGrid` whose zone ``(0, 0)`` has its top-left corner at pixel (row0, col0)."""
+    cx, cy = grid.pixel_to_world(np.float64(row0), np.float64(col0))
+    corner = Pose(float(cx), float(cy), grid.origin.yaw)
+    geometry = ZoneGeometry(int(free.shape[0]), int(free.shape[1]), k * grid.resolution, corner)
+    return ZoneGrid(np.ascontiguousarray(free), k, row0, col0, geometry)
+
+
+def _lattice(length: int, k: int, phase: int) -> tuple[int, int, int, int]:
+    """Zones along one axis: (zone count, first whole zone's index, its first pixel, whole zones).
+
+    Boundaries lie at ``phase + j*k``; a partial zone before ``phase`` or at the end counts.
+    """
+    lead = 1 if phase else 0
+    whole = max(0, (length - phase) // k)
+    total = lead + math.ceil(max(0, length - phase) / k)
+    return total, lead, phase, whole
+
+
+def _all_free_zones(
+    levels: NDArray[np.uint8], free_min: int, k: int, phase: tuple[int, int]
+) -> NDArray[np.bool_]:
+    """Zones whose every pixel is free: the block minimum of the levels is free.
+
+    Partial zones at the edges of the image are never wholly free, so only whole zones are
+    reduced and the partial ones stay False.
+    """
+    n, lead_r, start_r, whole_r = _lattice(levels.shape[0], k, phase[0])
+    m, lead_c, start_c, whole_c = _lattice(levels.shape[1], k, phase[1])
+    free = np.zeros((n, m), dtype=bool)
+    if whole_r and whole_c:
+        block = levels[start_r : start_r + whole_r * k, start_c : start_c + whole_c * k]
+        free[lead_r : lead_r + whole_r, lead_c : lead_c + whole_c] = (
+            np.asarray(block_reduce(block, k, np.minimum)) >= free_min
+        )
+    return free
+
+
+def _mostly_free_zones(
+    mask: NDArray[np.bool_], k: int, phase: tuple[int, int], fraction: float
+) -> NDArray[np.bool_]:
+    """Zones with at least ``fraction`` of their pixels free; pixels off the image are not."""
+    n, _, _, _ = _lattice(mask.shape[0], k, phase[0])
+    m, _, _, _ = _lattice(mask.shape[1], k, phase[1])
+    top = (k - phase[0]) % k
+    left = (k - phase[1]) % k
+    padded = np.zeros((n * k, m * k), dtype=np.uint8)
+    padded[top : top + mask.shape[0], left : left + mask.shape[1]] = mask
+    counts = block_reduce(padded, k, np.add, dtype=np.uint32)
+    return np.asarray(counts >= math.ceil(fraction * k * k - 1e-9), dtype=np.bool_)
+
+
+def block_reduce(
+    image: NDArray[Any], k: int, ufunc: np.ufunc, dtype: type | None = None
+) -> NDArray[Any]:
+    """Reduce every ``k x k`` block of an image whose sides are multiples of ``k``.
+
+    The image is taken in chunks of :data:`CHUNK_ZONE_ROWS` zone rows, so that the row-reduced
+    chunk is still in the CPU cache when its columns are reduced.
+    """
+    if k == 1:
+        return image if dtype is None else np.asarray(image, dtype=dtype)
+    n, m = image.shape[0] // k, image.shape[1] // k
+    out = np.empty((n, m), dtype=dtype or image.dtype)
+    for a0 in range(0, n, CHUNK_ZONE_ROWS):
+        a1 = min(n, a0 + CHUNK_ZONE_ROWS)
+        out[a0:a1] = _reduce_columns(
+            _reduce_rows(image[a0 * k : a1 * k], k, ufunc, dtype), k, ufunc
+        )
+    return out
+
+
+def _reduce_rows(
+    image: NDArray[Any], k: int, ufunc: np.ufunc, dtype: type | None = None
+) -> NDArray[Any]:
+    """Combine each band of ``k`` whole rows: one vectorised pass over the image."""
+    h, w = image.shape
+    return np.asarray(ufunc.reduce(image.reshape(h // k, k, w), axis=1, dtype=dtype))
+
+
+def _reduce_columns(bands: NDArray[Any], k: int, ufunc: np.ufunc) -> NDArray[Any]:
+    """Combine each run of ``k`` columns by ``k`` strided passes over a small array.
+
+    This is several times faster than reducing a short innermost axis of length ``k``.
+    """
+    out = np.ascontiguousarray(bands[:, 0::k])
+    for j in range(1, k):
+        ufunc(out, bands[:, j::k], out=out)
+    return out
+
+
+def best_phase(grid: OccupancyGrid, k: int) -> tuple[int, int]:
+    """The lattice offset ``(rows, cols)`` that gives the most wholly free zones.
+
+    Every row offset costs one pass over the image and every column offset a pass over a
+    ``k``-times smaller array, so an exhaustive search is cheap. Ties go to the smallest offset.
+    """
+    levels = grid.levels
+    best, best_count = (0, 0), -1
+    for pr in range(k if k > 1 else 1):
+        whole_r = (levels.shape[0] - pr) // k
+        if whole_r == 0:
+            continue
+        bands = _reduce_rows(levels[pr : pr + whole_r * k], k, np.minimum)
+        for pc in range(k if k > 1 else 1):
+            whole_c = (levels.shape[1] - pc) // k
+            if whole_c == 0:
+                continue
+            zones = _reduce_columns(bands[:, pc : pc + whole_c * k], k, np.minimum)
+            count = int(np.count_nonzero(zones >= grid.free_min))
+            if count > best_count:
+                best, best_count = (pr, pc), count
+    return best
