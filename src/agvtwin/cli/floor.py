@@ -37,7 +37,7 @@ def floor_command(
     map_path: Annotated[
         Path | None,
         typer.Argument(
-            metavar="[MAP]",
+            metavar="MAP",
             help="ROS map YAML, MovingAI .map, or PGM/PNG image (with --resolution). "
             "Default: the built-in example factory.",
             show_default=False,
