@@ -122,7 +122,7 @@ def free_masks(draw: st.DrawFn) -> np.ndarray:
 
 
 @settings(max_examples=200, deadline=None)
-@given(free_masks(), st.floats(-5, 5, allow_nan=False))
+@given(free_masks(), st.floats(0, 5, allow_nan=False))
 def test_h_properties_on_random_floors(free: np.ndarray, wait: float) -> None:
     n, m = free.shape
     geometry = ZoneGeometry(n, m, 1.0, Pose())
@@ -143,3 +143,15 @@ def test_h_properties_on_random_floors(free: np.ndarray, wait: float) -> None:
     horizontal = free[:, :-1] & free[:, 1:]
     vertical = free[:-1, :] & free[1:, :]
     assert (off != 0).sum() == 2 * (horizontal.sum() + vertical.sum())
+
+
+def test_negative_or_infinite_wait_is_refused() -> None:
+    for bad in (-1.0, float("inf"), float("nan")):
+        with pytest.raises(ParameterError, match="wait parameter W"):
+            _graph([".."], wait=bad)
+
+
+def test_a_point_off_the_grid_gives_a_clear_no_path_error() -> None:
+    g = _graph(["..."])
+    with pytest.raises(NoPathError, match="no zone given"):
+        shortest_path(g, 0, g.zone_at(10.0, 10.0))  # type: ignore[arg-type]

@@ -143,3 +143,9 @@ def test_rotated_png_map_reads(shared: Path) -> None:
     grid = read_map(shared / "maps/aws_small_warehouse/005/map.yaml")
     assert (grid.width, grid.height) == (286, 423)
     assert (grid.states() == F).any()
+
+
+def test_resolution_given_for_a_yaml_map_is_refused(tmp_path: Path) -> None:
+    path = write_ros_map(tmp_path, np.full((4, 4), FREE, dtype=np.uint8))
+    with pytest.raises(MapError, match="names its own resolution"):
+        read_map(path, resolution=0.5)

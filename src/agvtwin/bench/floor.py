@@ -77,7 +77,10 @@ def bench_map(
 ) -> FloorBenchResult:
     """Time reading, zoning, labelling and graph building of one map, ``repeat`` times."""
     raw_times, steps, totals = [], [], []
-    np.fromfile(image_path, dtype=np.uint8)  # warm the page cache
+    # One untimed run warms the page cache and loads the compiled numba kernel.
+    zone = zone_grid(read_map(map_path), zone_size)
+    build_graph(zone.free, zone.geometry)
+    del zone
     for _ in range(repeat):
         # Each side starts with nothing of the other alive, so both allocate alike.
         raw_bytes, raw = _timed(partial(np.fromfile, image_path, dtype=np.uint8))

@@ -10,14 +10,19 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
+from agvtwin.bench.data import shared_dir
 from agvtwin.bench.floor import GOAL_RATIO, as_rows, run_floor_bench
 from agvtwin.bench.machine import describe_machine, machine_info
 from agvtwin.cli.output import console as make_console
 from agvtwin.errors import ExportError, ParameterError
 
-app = typer.Typer(help="Measure speed and quality; figures go to the README.", no_args_is_help=True)
+app = typer.Typer(
+    help="Measure speed and quality on public maps and benchmarks (../shared by default, or "
+    "$AGVTWIN_SHARED).",
+    no_args_is_help=True,
+)
 
-DEFAULT_AWS = Path("../shared/maps/aws_small_warehouse/002/map.yaml")
+AWS_MAP = "maps/aws_small_warehouse/002/map.yaml"
 
 
 def write_rows(path: Path, rows: list[dict[str, object]], meta: dict[str, object]) -> None:
@@ -36,13 +41,19 @@ def write_rows(path: Path, rows: list[dict[str, object]], meta: dict[str, object
 @app.command("floor")
 def floor_bench(
     aws_map: Annotated[
-        Path, typer.Option(help="The AWS warehouse map YAML (skipped when missing).")
-    ] = DEFAULT_AWS,
+        Path | None,
+        typer.Option(
+            help=f"The AWS warehouse map YAML (default: SHARED/{AWS_MAP}; skipped when missing).",
+            show_default=False,
+        ),
+    ] = None,
     size: Annotated[int, typer.Option(help="Side in pixels of the generated map.")] = 8000,
     repeat: Annotated[int, typer.Option(help="Runs per map; the best is reported.")] = 5,
     out: Annotated[
         Path | None,
-        typer.Option(help="Also write the figures (.json or .csv).", show_default=False),
+        typer.Option(
+            help="Also write the figures: .json (with the machine) or .csv.", show_default=False
+        ),
     ] = None,
 ) -> None:
     """Time reading, zoning and graph building against a raw numpy.fromfile of the same file."""
@@ -50,6 +61,7 @@ def floor_bench(
         raise ParameterError("--size must be at least 100 pixels and --repeat at least 1")
     console = make_console()
     console.print(f"machine: {describe_machine()}")
+    aws_map = aws_map if aws_map is not None else shared_dir() / AWS_MAP
     found = aws_map if aws_map.is_file() else None
     if found is None:
         console.print(f"[yellow]{aws_map} not found: benchmarking the generated map only[/]")

@@ -6,9 +6,10 @@ Read a map with :func:`read_map`, build everything with :func:`build_floor` (or 
 
 from agvtwin.floor.components import Components, components, keep_largest
 from agvtwin.floor.diff import GraphDiff, diff_graphs
+from agvtwin.floor.example import example_map_path
 from agvtwin.floor.graph import FloorGraph, Zone, build_graph, distances_from, shortest_path
 from agvtwin.floor.grid import OccupancyGrid, PixelState, Pose
-from agvtwin.floor.model import FloorModel, FloorOptions, build_floor, load_floor
+from agvtwin.floor.model import FloorModel, FloorOptions, build_floor, load_floor, rebuild_floor
 from agvtwin.floor.readers import read_map
 from agvtwin.floor.zoning import ZoneGeometry, ZoneGrid, zone_grid
 
@@ -28,10 +29,12 @@ __all__ = [
     "build_graph",
     "components",
     "diff_graphs",
+    "example_map_path",
     "distances_from",
     "keep_largest",
     "load_floor",
     "read_map",
+    "rebuild_floor",
     "shortest_path",
     "zone_grid",
 ]

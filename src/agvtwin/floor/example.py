@@ -129,4 +129,6 @@ def example_map_path() -> Path:
 
 
 if __name__ == "__main__":
-    print(write_example(Path(sys.argv[1] if len(sys.argv) > 1 else "example_factory")))
+    if len(sys.argv) != 2:
+        sys.exit("usage: python -m agvtwin.floor.example DIRECTORY")
+    print(write_example(Path(sys.argv[1])))

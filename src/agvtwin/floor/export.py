@@ -14,13 +14,15 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 from xml.sax.saxutils import escape
 
 import numpy as np
 import scipy.io
+from numpy.typing import NDArray
 from scipy import sparse
 
 from agvtwin.errors import ExportError
@@ -48,29 +50,50 @@ def write_mtx(model: FloorModel, path: Path) -> None:
     )
 
 
+@dataclass(frozen=True)
+class _Table:
+    """The free zones and edges of a model as arrays, in the order every export writes them."""
+
+    index: NDArray[np.int64]
+    row: NDArray[np.int64]
+    col: NDArray[np.int64]
+    x: NDArray[np.float64]
+    y: NDArray[np.float64]
+    component: NDArray[np.int32]
+    edges: NDArray[np.int64]
+    weights: NDArray[np.float64]
+
+    def zones(self) -> Iterator[tuple[int, int, int, float, float, int]]:
+        """(index, row, col, x, y, component) of each free zone, as Python numbers."""
+        columns = (self.index, self.row, self.col, self.x, self.y, self.component)
+        return zip(*(c.tolist() for c in columns), strict=True)
+
+
+def _table(model: FloorModel) -> _Table:
+    graph = model.graph
+    index = np.flatnonzero(graph.free.ravel())
+    row, col = np.divmod(index, graph.shape[1])
+    x, y = graph.geometry.centres(row, col)
+    edges = graph.edges()
+    if graph.weights is None:
+        weights = np.ones(len(edges))
+    else:
+        weights = np.asarray(graph.weights[edges[:, 0], edges[:, 1]], dtype=np.float64).ravel()
+    component = model.components.labels.ravel()[index]
+    return _Table(index, row, col, x, y, component, edges, weights)
+
+
 def floor_json(model: FloorModel) -> dict[str, Any]:
     """The JSON document of a floor model."""
-    graph = model.graph
-    free = np.flatnonzero(graph.free.ravel())
-    a, b = np.divmod(free, graph.shape[1])
-    x, y = graph.geometry.centres(a, b)
-    labels = model.components.labels.ravel()[free]
-    edges = graph.edges()
+    t = _table(model)
     doc: dict[str, Any] = {"format": JSON_FORMAT, "summary": model.summary()}
     doc["zones"] = [
-        {
-            "index": int(i),
-            "row": int(r),
-            "col": int(c),
-            "x": round(float(xx), 4),
-            "y": round(float(yy), 4),
-            "component": int(lab),
-        }
-        for i, r, c, xx, yy, lab in zip(free, a, b, x, y, labels, strict=True)
+        {"index": i, "row": r, "col": c, "x": round(xx, 4), "y": round(yy, 4), "component": lab}
+        for i, r, c, xx, yy, lab in t.zones()
     ]
-    doc["edges"] = edges.tolist()
-    if graph.weights is not None:
-        doc["weights"] = [float(graph.weights[i, j]) for i, j in edges]
+    doc["edges"] = t.edges.tolist()
+    if model.graph.weights is not None:
+        doc["weights"] = t.weights.tolist()
     return doc
 
 
@@ -82,16 +105,7 @@ def write_json(model: FloorModel, path: Path) -> None:
 def write_graphml(model: FloorModel, path: Path) -> None:
     """The graph as GraphML: free zones as nodes, H's entries as edges (self-loops carry W)."""
     graph = model.graph
-    free = np.flatnonzero(graph.free.ravel())
-    a, b = np.divmod(free, graph.shape[1])
-    x, y = graph.geometry.centres(a, b)
-    labels = model.components.labels.ravel()[free]
-    edges = graph.edges()
-    weights = (
-        np.ones(len(edges))
-        if graph.weights is None
-        else np.asarray(graph.weights[edges[:, 0], edges[:, 1]]).ravel()
-    )
+    t = _table(model)
     with open(path, "w", encoding="utf-8") as f:
         f.write(
             '<?xml version="1.0" encoding="UTF-8"?>\n'
@@ -108,17 +122,17 @@ def write_graphml(model: FloorModel, path: Path) -> None:
             f'    <node id="{i}"><data key="row">{r}</data><data key="col">{c}</data>'
             f'<data key="x">{xx:.4f}</data><data key="y">{yy:.4f}</data>'
             f'<data key="component">{lab}</data></node>\n'
-            for i, r, c, xx, yy, lab in zip(free, a, b, x, y, labels, strict=True)
+            for i, r, c, xx, yy, lab in t.zones()
         )
         if graph.wait != 0:
             f.writelines(
                 f'    <edge source="{i}" target="{i}"><data key="weight">{graph.wait!r}'
                 "</data></edge>\n"
-                for i in free
+                for i in t.index.tolist()
             )
         f.writelines(
             f'    <edge source="{i}" target="{j}"><data key="weight">{w!r}</data></edge>\n'
-            for (i, j), w in zip(edges.tolist(), weights.tolist(), strict=True)
+            for (i, j), w in zip(t.edges.tolist(), t.weights.tolist(), strict=True)
         )
         f.write("  </graph>\n</graphml>\n")
 

@@ -171,8 +171,11 @@ def build_graph(free: NDArray[np.bool_], geometry: ZoneGeometry, wait: float = 1
     Raises:
         ParameterError: if the wait parameter is not a finite number.
     """
-    if not np.isfinite(wait):
-        raise ParameterError(f"wait parameter W must be a finite number, got {wait}")
+    if not (np.isfinite(wait) and wait >= 0):
+        raise ParameterError(
+            f"wait parameter W (--wait) is the cost of waiting in a zone and must be a finite "
+            f"number >= 0, got {wait}"
+        )
     free = np.ascontiguousarray(free, dtype=np.bool_)
     n, m = free.shape
     if n * m >= 2**31 - 1:
@@ -259,7 +262,9 @@ def shortest_path(graph: FloorGraph, start: int, goal: int) -> list[int]:
     return path[::-1]
 
 
-def _check_free(graph: FloorGraph, i: int) -> None:
+def _check_free(graph: FloorGraph, i: int | None) -> None:
+    if i is None:
+        raise NoPathError("no zone given (a point off the zone grid gives None from zone_at)")
     if not graph.is_free(i):
         where = graph.zone(i) if 0 <= i < graph.n_zones else i
         raise NoPathError(f"zone {where} is not a free zone of the floor")

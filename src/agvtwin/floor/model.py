@@ -11,6 +11,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from agvtwin.errors import ParameterError
 from agvtwin.floor.align import dominant_angle, rotate_grid
 from agvtwin.floor.components import Components, components, keep_largest
 from agvtwin.floor.graph import FloorGraph, build_graph
@@ -22,6 +23,7 @@ from agvtwin.floor.zoning import (
     crop_to_free,
     zone_grid,
     zone_pixels,
+    zone_window,
 )
 
 
@@ -126,3 +128,43 @@ def load_floor(
 ) -> FloorModel:
     """Read a map file and build its floor model (see :func:`read_map` for the arguments)."""
     return build_floor(read_map(path, resolution=resolution, origin=origin), options)
+
+
+def rebuild_floor(grid: OccupancyGrid, previous: FloorModel) -> FloorModel:
+    """The model of a newer map of the same floor, on exactly the previous model's zones.
+
+    The twin regenerates the graph from every new map (paper, section IV.C). Zoning the new map
+    afresh could move the crop or the lattice; this keeps the previous zone grid (its rotation,
+    lattice and window) so that :func:`~agvtwin.floor.diff.diff_graphs` compares zone by zone.
+
+    Raises:
+        ParameterError: if the new map's resolution or frame differs from the previous one's.
+    """
+    options = previous.options
+    grid = rotate_grid(grid, math.radians(previous.angle_deg))
+    old = previous.grid
+    if not math.isclose(grid.resolution, old.resolution, rel_tol=1e-9):
+        raise ParameterError(
+            f"{grid.source}: resolution {grid.resolution} m differs from the previous map's "
+            f"{old.resolution} m; build a new floor model instead"
+        )
+    if not math.isclose(grid.origin.yaw, old.origin.yaw, abs_tol=1e-9):
+        raise ParameterError(f"{grid.source}: the map frame is turned against the previous map's")
+    corner = previous.zones.geometry.corner
+    r, c = grid.world_to_pixel(corner.x, corner.y)
+    n, m = previous.graph.shape
+    zones = zone_window(
+        grid,
+        previous.zones.zone_px,
+        round(float(r)),
+        round(float(c)),
+        n,
+        m,
+        options.free_fraction,
+    )
+    if options.largest_component:
+        zones = replace(zones, free=keep_largest(zones.free))
+    zones = replace(zones, geometry=previous.zones.geometry)
+    comps = components(zones.free)
+    graph = build_graph(zones.free, zones.geometry, options.wait)
+    return FloorModel(grid, zones, comps, graph, previous.angle_deg, options)

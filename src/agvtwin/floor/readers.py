@@ -32,6 +32,11 @@ def read_map(
         raise MapError(f"{path}: is a directory; give a map file (.yaml, .map, .pgm or .png)")
     suffix = path.suffix.lower()
     if suffix in (".yaml", ".yml"):
+        if resolution is not None or origin is not None:
+            raise MapError(
+                f"{path}: a ROS map YAML names its own resolution and origin; --resolution and "
+                "--origin are for plain images and MovingAI maps (edit the YAML to change them)"
+            )
         return read_ros_map(path)
     if suffix == ".map":
         return read_movingai_map(path, cell_size=resolution or 1.0, origin=origin or Pose())

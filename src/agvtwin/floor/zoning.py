@@ -93,7 +93,9 @@ def zone_pixels(zone_size: float, resolution: float) -> int:
         ParameterError: if the zone size is not positive or smaller than one pixel.
     """
     if not (isinstance(zone_size, (int, float)) and math.isfinite(zone_size) and zone_size > 0):
-        raise ParameterError(f"zone size must be a positive number of metres, got {zone_size}")
+        raise ParameterError(
+            f"zone size (--zone-size) must be a positive number of metres, got {zone_size}"
+        )
     ratio = zone_size / resolution
     if ratio < 1 - 1e-9:
         raise ParameterError(
@@ -126,7 +128,9 @@ def zone_grid(
     """
     k = zone_pixels(zone_size, grid.resolution)
     if not 0 < free_fraction <= 1:
-        raise ParameterError(f"free fraction must be in (0, 1], got {free_fraction}")
+        raise ParameterError(
+            f"free fraction (--free-fraction) must be in (0, 1], got {free_fraction}"
+        )
     if not all(0 <= p < k for p in phase):
         raise ParameterError(f"phase {phase} must lie in [0, {k}) pixels")
     crop = not grid.cells_are_zones if crop is None else crop
@@ -273,3 +277,36 @@ def best_phase(grid: OccupancyGrid, k: int) -> tuple[int, int]:
             if count > best_count:
                 best, best_count = (pr, pc), count
     return best
+
+
+def zone_window(
+    grid: OccupancyGrid,
+    k: int,
+    row0: int,
+    col0: int,
+    rows: int,
+    cols: int,
+    free_fraction: float = 1.0,
+) -> ZoneGrid:
+    """Zones of ``k`` pixels on a given lattice window: ``rows x cols`` zones from pixel
+    ``(row0, col0)``, which may reach past the image (zones there are not free).
+
+    This is how a newer map of the same floor is zoned exactly like an older one, so that the two
+    graphs can be compared zone by zone.
+    """
+    phase = (row0 % k, col0 % k)
+    if free_fraction >= 1.0:
+        full = _all_free_zones(grid.levels, grid.free_min, k, phase)
+    else:
+        full = _mostly_free_zones(grid.free_mask(), k, phase, free_fraction)
+    # Zone (0, 0) of `full` starts at pixel phase - k (or 0 when the phase is 0).
+    first_r = (row0 - (phase[0] - k if phase[0] else 0)) // k
+    first_c = (col0 - (phase[1] - k if phase[1] else 0)) // k
+    free = np.zeros((rows, cols), dtype=bool)
+    r_lo, r_hi = max(first_r, 0), min(first_r + rows, full.shape[0])
+    c_lo, c_hi = max(first_c, 0), min(first_c + cols, full.shape[1])
+    if r_lo < r_hi and c_lo < c_hi:
+        free[r_lo - first_r : r_hi - first_r, c_lo - first_c : c_hi - first_c] = full[
+            r_lo:r_hi, c_lo:c_hi
+        ]
+    return make_zone_grid(grid, free, k, row0, col0)
