@@ -2,6 +2,8 @@
 
 import json
 
+import numpy as np
+
 from agvtwin.bench.floor import synthetic_warehouse
 from tests.cli.test_floor_cli import run
 from tests.conftest import SHARED
@@ -60,5 +62,8 @@ def test_bench_floor_writes_csv(monkeypatch, capsys, tmp_path) -> None:
 
 def test_synthetic_warehouse_has_free_aisles_and_an_unknown_margin() -> None:
     image = synthetic_warehouse(800)
-    assert image[0, 0] == 205 and image[400, 400] in (0, 254)
+    assert set(np.unique(image).tolist()) == {0, 205, 254}
+    assert image[0, 0] == 205 and image[:, 0].tolist() == [205] * 800  # unknown margin
     assert (image == 254).mean() > 0.5
+    rack_rows = np.flatnonzero((image == 0).sum(axis=1) > 400)  # rows crossing long racks
+    assert rack_rows.size > 0

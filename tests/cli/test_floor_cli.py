@@ -83,7 +83,8 @@ def test_inexact_zone_size_is_noted_on_stderr(monkeypatch, capsys) -> None:
     assert json.loads(out)["zone_size"] == pytest.approx(0.35)
 
 
-def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
+def _files(tmp: Path) -> None:
+    """The bad (and one good) input files the cases below refer to as {tmp}/NAME."""
     (tmp / "text.png").write_text("not an image")
     (tmp / "cut.pgm").write_bytes(b"P5\n100 100\n255\n" + bytes(10))
     Image.fromarray(np.full((64, 64), FREE, dtype=np.uint8)).save(tmp / "ok.png")
@@ -91,57 +92,53 @@ def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
     (tmp / "noimage.yaml").write_text("resolution: 0.05\n")
     (tmp / "nores.yaml").write_text("image: ok.png\n")
     (tmp / "missing.yaml").write_text("image: gone.pgm\nresolution: 0.05\n")
+    (tmp / "imagedir").mkdir()
+    (tmp / "dir.yaml").write_text("image: imagedir\nresolution: 0.05\n")
     (tmp / "full").mkdir()
-    full = write_ros_map(tmp / "full", np.full((30, 30), OCCUPIED, dtype=np.uint8))
-    return {
-        "missing file": ([str(tmp / "nothing.yaml")], "no such file"),
-        "not an image": ([str(tmp / "text.png"), "--resolution", "0.05"], "not an image"),
-        "truncated pgm": ([str(tmp / "cut.pgm"), "--resolution", "0.05"], "truncated PGM"),
-        "corrupt png": ([str(tmp / "cut.png"), "--resolution", "0.05"], "truncated or corrupt"),
-        "yaml without image": ([str(tmp / "noimage.yaml")], "image: Field required"),
-        "yaml without resolution": ([str(tmp / "nores.yaml")], "resolution: Field required"),
-        "yaml with missing image": ([str(tmp / "missing.yaml")], "does not exist"),
-        "zone size zero": (["--zone-size", "0"], "positive number"),
-        "zone size negative": (["--zone-size", "-1"], "positive number"),
-        "zone smaller than a pixel": (["--zone-size", "0.01"], "smaller than one pixel"),
-        "no free zone": ([str(full)], "no free zone"),
-        "bad free fraction": (["--free-fraction", "1.5"], "free fraction"),
-        "bad origin": ([str(tmp / "ok.png"), "--resolution", "1", "--origin", "1"], "--origin"),
-        "unknown output": (["--out", str(tmp / "x.docx")], "unknown output format"),
-    }
+    write_ros_map(tmp / "full", np.full((30, 30), OCCUPIED, dtype=np.uint8))
 
 
-BAD_CASES = [
-    "missing file",
-    "not an image",
-    "truncated pgm",
-    "corrupt png",
-    "yaml without image",
-    "yaml without resolution",
-    "yaml with missing image",
-    "zone size zero",
-    "zone size negative",
-    "zone smaller than a pixel",
-    "no free zone",
-    "bad free fraction",
-    "bad origin",
-    "unknown output",
-]
+BAD_INPUTS = {
+    "missing file": (["{tmp}/nothing.yaml"], "no such file"),
+    "not an image": (["{tmp}/text.png", "--resolution", "0.05"], "not an image"),
+    "truncated pgm": (["{tmp}/cut.pgm", "--resolution", "0.05"], "truncated PGM"),
+    "corrupt png": (["{tmp}/cut.png", "--resolution", "0.05"], "truncated or corrupt"),
+    "yaml without image": (["{tmp}/noimage.yaml"], "image: Field required"),
+    "yaml without resolution": (["{tmp}/nores.yaml"], "resolution: Field required"),
+    "yaml with missing image": (["{tmp}/missing.yaml"], "does not exist"),
+    "yaml whose image is a directory": (["{tmp}/dir.yaml"], "does not exist"),
+    "zone size zero": (["--zone-size", "0"], "--zone-size"),
+    "zone size negative": (["--zone-size", "-1"], "positive number"),
+    "zone smaller than a pixel": (["--zone-size", "0.01"], "smaller than one pixel"),
+    "zone larger than the map": (["--zone-size", "1000"], "larger than the whole map"),
+    "no free zone": (["{tmp}/full/map.yaml"], "no free zone"),
+    "bad free fraction": (["--free-fraction", "1.5"], "--free-fraction"),
+    "negative wait": (["--wait", "-1"], "--wait"),
+    "resolution for a yaml": (["--resolution", "0.1"], "names its own resolution"),
+    "nan resolution": (["{tmp}/ok.png", "--resolution", "nan"], "--resolution"),
+    "bad origin": (["{tmp}/ok.png", "--resolution", "1", "--origin", "1"], "--origin"),
+    "unknown output": (["--out", "{tmp}/x.docx"], "unknown output format"),
+}
 
 
-def test_every_bad_case_is_covered(tmp_path: Path) -> None:
-    assert sorted(_bad_inputs(tmp_path)) == sorted(BAD_CASES)
-
-
-@pytest.mark.parametrize("case", BAD_CASES)
+@pytest.mark.parametrize("case", list(BAD_INPUTS))
 def test_bad_input_gives_one_line_and_status_2(monkeypatch, capsys, tmp_path, case) -> None:
-    args, message = _bad_inputs(tmp_path)[case]
+    _files(tmp_path)
+    template, message = BAD_INPUTS[case]
+    args = [a.replace("{tmp}", str(tmp_path)) for a in template]
     code, out, err = run(monkeypatch, capsys, "floor", *args)
     assert code == 2
     assert out == ""
     assert err.startswith("agvtwin: error: ") and err.count("\n") == 1, err
     assert message in err
     assert "Traceback" not in err
+
+
+def test_movingai_cells_merged_into_bigger_zones_are_noted(monkeypatch, capsys, shared) -> None:
+    path = shared / "benchmarks/movingai/maps/empty-8-8.map"
+    code, out, err = run(monkeypatch, capsys, "floor", str(path), "--zone-size", "2", "--json")
+    assert code == 0 and "2x2 map cells make one zone" in err
+    assert json.loads(out)["rows"] == 4
 
 
 def test_the_installed_command_runs(tmp_path: Path) -> None:

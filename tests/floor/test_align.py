@@ -6,7 +6,8 @@ import pytest
 from scipy import ndimage
 
 from agvtwin.floor.align import dominant_angle, rotate_grid
-from agvtwin.floor.grid import OccupancyGrid, Pose
+from agvtwin.floor.domain import Pose
+from agvtwin.floor.grid import OccupancyGrid
 from agvtwin.floor.model import FloorOptions, build_floor, load_floor
 from tests.conftest import FREE, OCCUPIED, UNKNOWN
 

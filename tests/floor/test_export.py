@@ -81,3 +81,22 @@ def test_unknown_suffix_and_missing_directory_raise(model: FloorModel, tmp_path:
         write_floor(model, tmp_path / "g.xyz")
     with pytest.raises(ExportError, match="does not exist"):
         write_floor(model, tmp_path / "no" / "g.json")
+
+
+def test_graphml_survives_quotes_in_the_map_name(model: FloorModel, tmp_path: Path) -> None:
+    odd = build_floor(
+        OccupancyGrid(model.grid.levels, 206, 89, 0.1, source='m&"x<y>.pgm'), FloorOptions()
+    )
+    write_floor(odd, tmp_path / "g.graphml")
+    assert nx.read_graphml(tmp_path / "g.graphml").number_of_nodes() == odd.graph.n_free
+
+
+def test_npz_keeps_the_name_it_was_given(model: FloorModel, tmp_path: Path) -> None:
+    write_floor(model, tmp_path / "H.NPZ")
+    assert (tmp_path / "H.NPZ").is_file() and not (tmp_path / "H.NPZ.npz").exists()
+    assert sparse.load_npz(tmp_path / "H.NPZ").shape == model.graph.H.shape
+
+
+def test_matrix_market_is_stored_symmetric(model: FloorModel, tmp_path: Path) -> None:
+    write_floor(model, tmp_path / "h.mtx")
+    assert (tmp_path / "h.mtx").read_text().splitlines()[0].endswith("symmetric")

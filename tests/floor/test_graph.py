@@ -8,10 +8,8 @@ from hypothesis.extra.numpy import arrays
 from scipy import sparse
 
 from agvtwin.errors import NoPathError, ParameterError
-from agvtwin.floor.diff import diff_graphs
+from agvtwin.floor.domain import Pose, ZoneGeometry
 from agvtwin.floor.graph import FloorGraph, build_graph, distances_from, shortest_path
-from agvtwin.floor.grid import Pose
-from agvtwin.floor.zoning import ZoneGeometry
 
 
 def _graph(layout: list[str], wait: float = 1.0) -> FloorGraph:
@@ -66,23 +64,6 @@ def test_blocking_a_zone_zeroes_its_row_and_column_and_unblocking_restores_it() 
         g.blocked([9])
 
 
-def test_diff_lists_the_zones_and_edges_that_changed() -> None:
-    g = _graph(["...", "...", "..."])
-    d = diff_graphs(g, g.blocked([4]))
-    assert d.blocked.tolist() == [4] and d.unblocked.tolist() == []
-    assert d.edges_removed.tolist() == [[1, 4], [3, 4], [4, 5], [4, 7]]
-    assert d.edges_added.size == 0
-    assert d.changed_zones.tolist() == [1, 3, 4, 5, 7]
-    back = diff_graphs(g.blocked([4]), g)
-    assert back.unblocked.tolist() == [4] and len(back.edges_added) == 4
-    assert diff_graphs(g, g).empty
-
-
-def test_diff_of_different_grids_raises() -> None:
-    with pytest.raises(ParameterError, match="different zone grids"):
-        diff_graphs(_graph([".."]), _graph(["..."]))
-
-
 def test_shortest_path_goes_around_an_obstacle() -> None:
     g = _graph([".....", ".###.", "....."])
     path = shortest_path(g, g.index(1, 0), g.index(1, 4))
@@ -112,6 +93,27 @@ def test_edge_weights_change_the_shortest_path() -> None:
     assert weighted.blocked([4]).weights[0, 1] == 10.0
     with pytest.raises(ParameterError, match="exactly on H's edges"):
         g.with_weights(sparse.eye_array(9, format="csr"))
+
+
+def test_edges_that_reappear_get_the_new_edge_weight() -> None:
+    g = _graph(["...", "...", "..."])
+    weights = sparse.csr_array(g.adjacency, copy=True)
+    weights.data[:] = 2.0
+    weighted = g.with_weights(weights, new_edge_weight=3.0)
+    back = weighted.blocked([4]).unblocked([4])
+    assert back.weights is not None
+    assert ((back.weights != 0) != (back.adjacency != 0)).nnz == 0  # still H's pattern
+    assert back.weights[1, 4] == 3.0 and back.weights[0, 1] == 2.0
+    assert shortest_path(back, 1, 4) == [1, 4]
+    assert distances_from(back, 0)[4] == 5.0  # 2 + 3
+
+
+def test_neighbours_of_a_zone_off_the_grid_raise() -> None:
+    g = _graph(["..."])
+    with pytest.raises(ParameterError, match="out of range"):
+        g.neighbours(3)
+    with pytest.raises(ParameterError, match="out of range"):
+        g.neighbours(-1)
 
 
 @st.composite

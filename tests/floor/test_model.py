@@ -68,3 +68,26 @@ def test_summary_reports_the_applied_rotation() -> None:
     assert model.summary()["angle_deg"] == 0.0
     assert math.isclose(model.summary()["zone_size"], 1.0)
     assert np.array_equal(model.graph.free, model.zones.free)
+
+
+def test_align_never_turns_a_movingai_map(tmp_path) -> None:
+    size = 64
+    rows = []
+    for r in range(size):  # walls two cells thick at 45 degrees
+        rows.append("".join("@" if (r + c) % 16 in (0, 1) else "." for c in range(size)))
+    (tmp_path / "diag.map").write_text(
+        f"type octile\nheight {size}\nwidth {size}\nmap\n" + "\n".join(rows) + "\n"
+    )
+    model = load_floor(tmp_path / "diag.map", FloorOptions(align=True))
+    assert model.angle_deg == 0.0 and model.graph.shape == (size, size)
+
+
+def test_options_are_checked_before_the_map_is_aligned() -> None:
+    grid = read_map(example_map_path())
+    for options, message in [
+        (FloorOptions(align=True, free_fraction=2.0), "free fraction"),
+        (FloorOptions(align=True, wait=-1.0), "wait parameter"),
+        (FloorOptions(align=True, zone_size=100.0), "larger than the whole map"),
+    ]:
+        with pytest.raises(ParameterError, match=message):
+            build_floor(grid, options)

@@ -5,7 +5,7 @@ import pytest
 from PIL import Image
 
 from agvtwin.errors import MapError
-from agvtwin.floor.grid import PixelState
+from agvtwin.floor.domain import PixelState
 from agvtwin.floor.readers import read_map
 from tests.conftest import FREE, OCCUPIED, UNKNOWN, write_ros_map
 
@@ -42,8 +42,9 @@ def test_scale_mode_makes_transparent_pixels_unknown(tmp_path: Path) -> None:
     Image.fromarray(rgba, mode="RGBA").save(tmp_path / "a.png")
     (tmp_path / "map.yaml").write_text("image: a.png\nresolution: 0.05\nmode: scale\n")
     assert read_map(tmp_path / "map.yaml").states().tolist() == [[F, U, X]]
+    # trinary averages alpha in, as map_server does: transparent white (mean 191.25) is unknown
     (tmp_path / "map.yaml").write_text("image: a.png\nresolution: 0.05\nmode: trinary\n")
-    assert read_map(tmp_path / "map.yaml").states().tolist() == [[F, F, X]]
+    assert read_map(tmp_path / "map.yaml").states().tolist() == [[F, U, X]]
 
 
 def test_grey_png_with_alpha_in_scale_mode_keeps_levels(tmp_path: Path) -> None:
@@ -149,3 +150,29 @@ def test_resolution_given_for_a_yaml_map_is_refused(tmp_path: Path) -> None:
     path = write_ros_map(tmp_path, np.full((4, 4), FREE, dtype=np.uint8))
     with pytest.raises(MapError, match="names its own resolution"):
         read_map(path, resolution=0.5)
+
+
+@pytest.mark.parametrize("bad", ["nan", "inf", "0", "-1"])
+def test_resolution_must_be_a_positive_finite_number(tmp_path: Path, bad: str) -> None:
+    (tmp_path / "m.map").write_text("type octile\nheight 1\nwidth 1\nmap\n.\n")
+    with pytest.raises(MapError, match="--resolution must be a number > 0"):
+        read_map(tmp_path / "m.map", resolution=float(bad))
+
+
+def test_yaml_with_non_finite_numbers_is_refused(tmp_path: Path) -> None:
+    write_ros_map(tmp_path, np.full((2, 2), FREE, dtype=np.uint8))
+    text = (tmp_path / "map.yaml").read_text().replace("[0.0, 0.0, 0.0]", "[0.0, 0.0, .nan]")
+    (tmp_path / "map.yaml").write_text(text)
+    with pytest.raises(MapError, match="origin"):
+        read_map(tmp_path / "map.yaml")
+
+
+def test_unreadable_file_is_a_map_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    path = write_ros_map(tmp_path, np.full((2, 2), FREE, dtype=np.uint8))
+
+    def denied(_path: Path) -> None:
+        raise PermissionError(13, "Permission denied", str(tmp_path / "image.pgm"))
+
+    monkeypatch.setattr("agvtwin.floor.readers.read_ros_map", denied)
+    with pytest.raises(MapError, match=r"image.pgm: cannot read \(Permission denied\)"):
+        read_map(path)

@@ -1,10 +1,15 @@
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from agvtwin.errors import EmptyFloorError, ParameterError
-from agvtwin.floor.grid import OccupancyGrid, Pose
+from agvtwin.floor.domain import Pose
+from agvtwin.floor.grid import OccupancyGrid
 from agvtwin.floor.readers import read_map
 from agvtwin.floor.rosmap import read_ros_map
 from agvtwin.floor.zoning import best_phase, block_reduce, zone_grid, zone_pixels
@@ -134,3 +139,75 @@ def test_movingai_map_keeps_its_cells_as_zones(shared: Path) -> None:
     zones = zone_grid(grid, 1.0)
     assert zones.free.shape == (32, 32)
     assert np.array_equal(zones.free, grid.free_mask())
+
+
+def test_phase_and_free_fraction_together() -> None:
+    image = np.full((30, 30), OCCUPIED, dtype=np.uint8)
+    image[5:25, 5:25] = FREE
+    image[5:8, 5:15] = OCCUPIED  # 30 % of the zone at the room's top-left
+    zones = zone_grid(_grid(image), 1.0, free_fraction=0.7, phase=(5, 5))
+    assert zones.free.tolist() == [[True, True], [True, True]]
+    assert not zone_grid(_grid(image), 1.0, free_fraction=0.71, phase=(5, 5)).free[0, 0]
+
+
+def test_a_tiny_free_fraction_still_needs_one_free_pixel() -> None:
+    image = zones_image([".#"])
+    zones = zone_grid(_grid(image), 1.0, free_fraction=1e-12, crop=False)
+    assert zones.free.tolist() == [[True, False]]
+
+
+def test_zone_larger_than_the_map_raises() -> None:
+    with pytest.raises(ParameterError, match="larger than the whole map"):
+        zone_grid(_grid(zones_image(["..", ".."])), zone_size=5.0)
+
+
+def _naive_zones(free: np.ndarray, k: int, phase: tuple[int, int], fraction: float) -> np.ndarray:
+    """Zones by the definition, pixel by pixel: the reference for the fast reductions."""
+    h, w = free.shape
+    starts_r = ([phase[0] - k] if phase[0] else []) + list(range(phase[0], h, k))
+    starts_c = ([phase[1] - k] if phase[1] else []) + list(range(phase[1], w, k))
+    out = np.zeros((len(starts_r), len(starts_c)), dtype=bool)
+    for i, r in enumerate(starts_r):
+        for j, c in enumerate(starts_c):
+            count = sum(
+                1
+                for y in range(r, r + k)
+                for x in range(c, c + k)
+                if 0 <= y < h and 0 <= x < w and free[y, x]
+            )
+            out[i, j] = count >= max(1, math.ceil(fraction * k * k - 1e-9))
+    return out
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    arrays(np.bool_, st.tuples(st.integers(1, 23), st.integers(1, 23))),
+    st.integers(1, 6),
+    st.data(),
+    st.sampled_from([1.0, 0.5, 0.25]),
+)
+def test_zoning_matches_the_definition(free, k, data, fraction) -> None:
+    if k > max(free.shape):
+        return
+    phase = (data.draw(st.integers(0, k - 1)), data.draw(st.integers(0, k - 1)))
+    grid = OccupancyGrid(np.where(free, FREE, OCCUPIED).astype(np.uint8), 206, 89, 0.1)
+    expected = _naive_zones(free, k, phase, fraction)
+    if not expected.any():
+        with pytest.raises(EmptyFloorError):
+            zone_grid(grid, k * 0.1, fraction, crop=False, phase=phase)
+        return
+    zones = zone_grid(grid, k * 0.1, fraction, crop=False, phase=phase)
+    assert np.array_equal(zones.free, expected)
+
+
+@settings(max_examples=60, deadline=None)
+@given(arrays(np.bool_, st.tuples(st.integers(4, 30), st.integers(4, 30))), st.integers(2, 4))
+def test_best_phase_gives_the_most_whole_zones(free, k) -> None:
+    grid = OccupancyGrid(np.where(free, FREE, OCCUPIED).astype(np.uint8), 206, 89, 0.1)
+
+    def whole(phase: tuple[int, int]) -> int:
+        return int(_naive_zones(free, k, phase, 1.0).sum())
+
+    counts = {(r, c): whole((r, c)) for r in range(k) for c in range(k)}
+    chosen = best_phase(grid, k)
+    assert counts[chosen] == max(counts.values())

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TypeVar
 
 import numpy as np
+import yaml
 from numpy.typing import NDArray
 
 from agvtwin.floor.components import components
@@ -126,7 +127,7 @@ def run_floor_bench(
     """The benchmark: the AWS warehouse map (when found) and a generated large map."""
     results = []
     if aws_map is not None:
-        image = aws_map.parent / "map.pgm"
+        image = aws_map.parent / yaml.safe_load(aws_map.read_text())["image"]
         results.append(bench_map("aws_small_warehouse/002", aws_map, image, 1.0, repeat))
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
         big = Path(tmp) / "synthetic.pgm"

@@ -13,9 +13,9 @@ from rich.table import Table
 
 from agvtwin.cli.output import console as make_console
 from agvtwin.errors import ParameterError
+from agvtwin.floor.domain import Pose
 from agvtwin.floor.example import example_map_path
 from agvtwin.floor.export import write_floor
-from agvtwin.floor.grid import Pose
 from agvtwin.floor.model import FloorModel, FloorOptions, build_floor
 from agvtwin.floor.readers import read_map
 
@@ -120,7 +120,13 @@ def floor_command(
     )
     model = build_floor(grid, options)
     exact = zone_size / grid.resolution
-    if not math.isclose(exact, round(exact), rel_tol=1e-6):
+    if grid.cells_are_zones and model.zones.zone_px > 1:
+        print(
+            f"agvtwin: note: {model.zones.zone_px}x{model.zones.zone_px} map cells make one zone; "
+            f"use --zone-size {grid.resolution:g} for one zone per cell",
+            file=sys.stderr,
+        )
+    elif not math.isclose(exact, round(exact), rel_tol=1e-6):
         print(
             f"agvtwin: note: zone size {zone_size:g} m is {exact:.2f} pixels at "
             f"{grid.resolution:g} m/px; using {model.zones.zone_px} px = "

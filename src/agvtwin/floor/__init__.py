@@ -6,12 +6,13 @@ Read a map with :func:`read_map`, build everything with :func:`build_floor` (or 
 
 from agvtwin.floor.components import Components, components, keep_largest
 from agvtwin.floor.diff import GraphDiff, diff_graphs
+from agvtwin.floor.domain import PixelState, Pose, Zone, ZoneGeometry
 from agvtwin.floor.example import example_map_path
-from agvtwin.floor.graph import FloorGraph, Zone, build_graph, distances_from, shortest_path
-from agvtwin.floor.grid import OccupancyGrid, PixelState, Pose
+from agvtwin.floor.graph import FloorGraph, build_graph, distances_from, shortest_path
+from agvtwin.floor.grid import OccupancyGrid
 from agvtwin.floor.model import FloorModel, FloorOptions, build_floor, load_floor, rebuild_floor
 from agvtwin.floor.readers import read_map
-from agvtwin.floor.zoning import ZoneGeometry, ZoneGrid, zone_grid
+from agvtwin.floor.zoning import ZoneGrid, zone_grid
 
 __all__ = [
     "Components",

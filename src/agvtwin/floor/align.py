@@ -20,7 +20,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
-from agvtwin.floor.grid import OccupancyGrid, Pose
+from agvtwin.floor.domain import Pose
+from agvtwin.floor.grid import OccupancyGrid
 
 _MAX_POINTS = 200_000
 MIN_GAIN = 1.5
@@ -108,9 +109,7 @@ def rotate_grid(grid: OccupancyGrid, theta: float) -> OccupancyGrid:
 
     base = old_index(0.0, 0.0)
     matrix = np.stack([old_index(1.0, 0.0) - base, old_index(0.0, 1.0) - base], axis=1)
-    outside = (
-        (grid.occupied_max + grid.free_min) // 2 if grid.occupied_max + 1 < grid.free_min else 0
-    )
+    outside = grid.unknown_level
     levels = ndimage.affine_transform(
         grid.levels,
         matrix,

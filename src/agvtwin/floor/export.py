@@ -18,7 +18,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-from xml.sax.saxutils import escape
+from xml.sax.saxutils import quoteattr
 
 import numpy as np
 import scipy.io
@@ -35,7 +35,8 @@ JSON_FORMAT = "agvtwin.floor/1"
 
 def write_npz(model: FloorModel, path: Path) -> None:
     """H as a compressed sparse ``.npz``."""
-    sparse.save_npz(path, sparse.csr_matrix(model.graph.H), compressed=True)
+    with open(path, "wb") as f:  # a file object: save_npz would append .npz to other suffixes
+        sparse.save_npz(f, sparse.csr_matrix(model.graph.H), compressed=True)
 
 
 def write_mtx(model: FloorModel, path: Path) -> None:
@@ -116,7 +117,7 @@ def write_graphml(model: FloorModel, path: Path) -> None:
             '  <key id="y" for="node" attr.name="y" attr.type="double"/>\n'
             '  <key id="component" for="node" attr.name="component" attr.type="int"/>\n'
             '  <key id="weight" for="edge" attr.name="weight" attr.type="double"/>\n'
-            f'  <graph id="{escape(Path(model.grid.source).name)}" edgedefault="undirected">\n'
+            f'  <graph id={quoteattr(Path(model.grid.source).name)} edgedefault="undirected">\n'
         )
         f.writelines(
             f'    <node id="{i}"><data key="row">{r}</data><data key="col">{c}</data>'

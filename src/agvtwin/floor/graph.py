@@ -25,10 +25,7 @@ from scipy import sparse
 from scipy.sparse import csgraph
 
 from agvtwin.errors import NoPathError, ParameterError
-from agvtwin.floor.zoning import ZoneGeometry
-
-Zone = tuple[int, int]
-"""A zone as ``(a, b)`` = (row, column), row 0 at the top."""
+from agvtwin.floor.domain import Zone, ZoneGeometry
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,6 +38,7 @@ class FloorGraph:
         geometry: where the zones lie in the world.
         H: the adjacency matrix of eq. (1), CSR, float64.
         weights: optional CSR array of edge weights with exactly H's off-diagonal pattern.
+        new_edge_weight: the weight an edge gets when it appears later (an unblocked zone).
     """
 
     free: NDArray[np.bool_]
@@ -48,6 +46,7 @@ class FloorGraph:
     geometry: ZoneGeometry
     H: sparse.csr_array = field(repr=False)
     weights: sparse.csr_array | None = field(default=None, repr=False)
+    new_edge_weight: float = 1.0
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -84,6 +83,8 @@ class FloorGraph:
 
     def neighbours(self, i: int) -> NDArray[np.int32]:
         """Free zones that share a border with zone ``i`` (its row of H, without the diagonal)."""
+        if not 0 <= i < self.n_zones:
+            raise ParameterError(f"zone index {i} out of range 0..{self.n_zones - 1}")
         row = self.H.indices[self.H.indptr[i] : self.H.indptr[i + 1]]
         return np.asarray(row[row != i], dtype=np.int32)
 
@@ -127,19 +128,28 @@ class FloorGraph:
             raise ParameterError(f"free mask of shape {free.shape} does not fit {self.shape}")
         return self._with_free(np.array(free, dtype=bool))
 
-    def with_weights(self, weights: sparse.sparray | None) -> FloorGraph:
-        """This graph with edge weights, which must cover exactly H's off-diagonal pattern."""
+    def with_weights(
+        self, weights: sparse.sparray | None, new_edge_weight: float = 1.0
+    ) -> FloorGraph:
+        """This graph with edge weights (e.g. travel times) for its shortest paths.
+
+        Args:
+            weights: positive weights exactly on H's off-diagonal pattern, or None for hops.
+            new_edge_weight: the weight of edges that appear when a zone is unblocked later.
+        """
+        if not (np.isfinite(new_edge_weight) and new_edge_weight > 0):
+            raise ParameterError(f"new_edge_weight must be > 0, got {new_edge_weight}")
         if weights is None:
-            return replace(self, weights=None)
+            return replace(self, weights=None, new_edge_weight=new_edge_weight)
         w = sparse.csr_array(weights, dtype=np.float64)
         w.sort_indices()
         if w.shape != self.H.shape:
             raise ParameterError(f"weights of shape {w.shape} do not fit H of shape {self.H.shape}")
         if ((w != 0) != (_off_diagonal(self.H) != 0)).nnz:
             raise ParameterError("edge weights must be non-zero exactly on H's edges")
-        if w.data.min(initial=1.0) < 0:
-            raise ParameterError("edge weights must not be negative")
-        return replace(self, weights=w)
+        if w.data.min(initial=1.0) < 0 or not np.isfinite(w.data).all():
+            raise ParameterError("edge weights must be finite and positive")
+        return replace(self, weights=w, new_edge_weight=new_edge_weight)
 
     def _set(self, zones: Iterable[int], value: bool) -> NDArray[np.bool_]:
         idx = np.fromiter((int(z) for z in zones), dtype=np.int64)
@@ -152,9 +162,14 @@ class FloorGraph:
     def _with_free(self, free: NDArray[np.bool_]) -> FloorGraph:
         graph = build_graph(free, self.geometry, self.wait)
         if self.weights is None:
-            return graph
-        kept = self.weights.multiply(_off_diagonal(graph.H) != 0)
-        return replace(graph, weights=sparse.csr_array(kept))
+            return replace(graph, new_edge_weight=self.new_edge_weight)
+        pattern = _off_diagonal(graph.H) != 0
+        kept = sparse.csr_array(self.weights.multiply(pattern))
+        appeared = pattern.astype(np.float64) - (kept != 0).astype(np.float64)
+        weights = sparse.csr_array(kept + appeared * self.new_edge_weight)
+        weights.eliminate_zeros()
+        weights.sort_indices()
+        return replace(graph, weights=weights, new_edge_weight=self.new_edge_weight)
 
 
 def _off_diagonal(h: sparse.csr_array) -> sparse.csr_array:
@@ -165,51 +180,69 @@ def _off_diagonal(h: sparse.csr_array) -> sparse.csr_array:
     return off
 
 
+def check_wait(wait: float) -> None:
+    """Raise :class:`ParameterError` unless W is a finite number >= 0 (the cost of waiting)."""
+    if not (np.isfinite(wait) and wait >= 0):
+        raise ParameterError(
+            f"wait parameter W (--wait) is the cost of waiting in a zone and must be a finite "
+            f"number >= 0, got {wait}"
+        )
+
+
 def build_graph(free: NDArray[np.bool_], geometry: ZoneGeometry, wait: float = 1.0) -> FloorGraph:
     """Build the floor graph of eq. (1) from the free-zone mask.
 
     Raises:
         ParameterError: if the wait parameter is not a finite number.
     """
-    if not (np.isfinite(wait) and wait >= 0):
-        raise ParameterError(
-            f"wait parameter W (--wait) is the cost of waiting in a zone and must be a finite "
-            f"number >= 0, got {wait}"
-        )
+    check_wait(wait)
     free = np.ascontiguousarray(free, dtype=np.bool_)
     n, m = free.shape
-    if n * m >= 2**31 - 1:
+    if 5 * n * m >= 2**31 - 1:  # H has up to 5 entries a row, indexed with int32
         raise ParameterError(f"{n}x{m} zones are too many for one graph; use a larger zone size")
-    data, indices, indptr = _eq1_csr(free, float(wait))
+    # The arrays are allocated here, not inside the kernels: numpy asks the kernel for huge
+    # pages for large arrays, which makes first-touch page faults several times cheaper.
+    self_loop = wait != 0
+    indptr = np.empty(n * m + 1, dtype=np.int32)
+    _eq1_row_counts(free, self_loop, indptr)
+    indices = np.empty(int(indptr[-1]), dtype=np.int32)
+    data = np.ones(int(indptr[-1]), dtype=np.float64)
+    _eq1_fill(free, float(wait), self_loop, indptr, indices, data)
     h = sparse.csr_array((data, indices, indptr), shape=(n * m, n * m))
     h.has_sorted_indices = True
     return FloorGraph(free, float(wait), geometry, h)
 
 
 @njit(cache=True)
-def _eq1_csr(
-    free: NDArray[np.bool_], wait: float
-) -> tuple[NDArray[np.float64], NDArray[np.int32], NDArray[np.int32]]:
-    """CSR arrays of H: per row, up (i-m), left (i-1), self (i), right (i+1), down (i+m).
-
-    That order is ascending, so the arrays come out sorted in two passes over the zones: one to
-    count each row's entries, one to write them.
-    """
+def _eq1_row_counts(free: NDArray[np.bool_], self_loop: bool, indptr: NDArray[np.int32]) -> None:
+    """First pass: ``indptr`` of H, from the number of entries of every row."""
     n, m = free.shape
-    indptr = np.zeros(n * m + 1, dtype=np.int32)
-    self_loop = 1 if wait != 0.0 else 0
+    indptr[0] = 0
     for a in range(n):
         for b in range(m):
             count = 0
             if free[a, b]:
-                count = self_loop
+                count = 1 if self_loop else 0
                 count += a > 0 and free[a - 1, b]
                 count += b > 0 and free[a, b - 1]
                 count += b + 1 < m and free[a, b + 1]
                 count += a + 1 < n and free[a + 1, b]
             indptr[a * m + b + 1] = indptr[a * m + b] + count
-    indices = np.empty(indptr[n * m], dtype=np.int32)
-    data = np.ones(indptr[n * m], dtype=np.float64)
+
+
+@njit(cache=True)
+def _eq1_fill(
+    free: NDArray[np.bool_],
+    wait: float,
+    self_loop: bool,
+    indptr: NDArray[np.int32],
+    indices: NDArray[np.int32],
+    data: NDArray[np.float64],
+) -> None:
+    """Second pass: each row's columns in ascending order, up (i-m), left (i-1), self (i),
+    right (i+1), down (i+m), so the CSR arrays come out sorted; ``data`` is 1 but W on the
+    diagonal."""
+    n, m = free.shape
     for a in range(n):
         for b in range(m):
             if not free[a, b]:
@@ -231,7 +264,6 @@ def _eq1_csr(
                 p += 1
             if a + 1 < n and free[a + 1, b]:
                 indices[p] = i + m
-    return data, indices, indptr
 
 
 def distances_from(graph: FloorGraph, source: int) -> NDArray[np.float64]:

@@ -12,12 +12,12 @@ metres with y up, as in ROS: ``origin`` is the world pose of the lower-left corn
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
-from enum import IntEnum
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from agvtwin.floor.domain import PixelState, Pose
 
 # Levels used when a reader has to build its own image (MovingAI maps, colour or raw ROS maps).
 LEVEL_FREE = 255
@@ -25,40 +25,6 @@ LEVEL_UNKNOWN = 128
 LEVEL_OCCUPIED = 0
 CANONICAL_FREE_MIN = 192
 CANONICAL_OCCUPIED_MAX = 63
-
-
-class PixelState(IntEnum):
-    """What a pixel of the map says about the floor."""
-
-    FREE = 0
-    OCCUPIED = 1
-    UNKNOWN = 2
-
-
-@dataclass(frozen=True)
-class Pose:
-    """A 2-D pose in the world frame: position in metres, yaw in radians counter-clockwise."""
-
-    x: float = 0.0
-    y: float = 0.0
-    yaw: float = 0.0
-
-    def apply(
-        self, local_x: ArrayLike, local_y: ArrayLike
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Map points from this pose's local frame into the world frame."""
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        lx, ly = np.asarray(local_x, dtype=np.float64), np.asarray(local_y, dtype=np.float64)
-        return self.x + c * lx - s * ly, self.y + s * lx + c * ly
-
-    def invert(
-        self, world_x: ArrayLike, world_y: ArrayLike
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Map points from the world frame into this pose's local frame."""
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        dx = np.asarray(world_x, dtype=np.float64) - self.x
-        dy = np.asarray(world_y, dtype=np.float64) - self.y
-        return c * dx + s * dy, -s * dx + c * dy
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,16 +61,21 @@ class OccupancyGrid:
         """Number of pixel columns."""
         return int(self.levels.shape[1])
 
+    @property
+    def unknown_level(self) -> int:
+        """A level that reads as unknown (occupied when the cut points leave no unknown level):
+        what a resampled map shows where it has no data."""
+        if self.occupied_max + 1 < self.free_min:
+            return (self.occupied_max + self.free_min) // 2
+        return LEVEL_OCCUPIED
+
     def free_mask(self) -> NDArray[np.bool_]:
         """Boolean image, True where the pixel is free."""
         return self.levels >= self.free_min
 
     def states(self) -> NDArray[np.uint8]:
         """The :class:`PixelState` of every pixel (a full-size array: for drawing and tests)."""
-        out = np.full(self.levels.shape, PixelState.UNKNOWN, dtype=np.uint8)
-        out[self.levels >= self.free_min] = PixelState.FREE
-        out[self.levels <= self.occupied_max] = PixelState.OCCUPIED
-        return out
+        return classify(self.levels, self.free_min, self.occupied_max)
 
     def pixel_to_world(
         self, row: ArrayLike, col: ArrayLike
@@ -127,6 +98,14 @@ class OccupancyGrid:
     def with_levels(self, levels: NDArray[np.uint8], origin: Pose | None = None) -> OccupancyGrid:
         """The same map with other levels (and optionally another origin), same cut points."""
         return replace(self, levels=levels, origin=self.origin if origin is None else origin)
+
+
+def classify(levels: NDArray[np.uint8], free_min: int, occupied_max: int) -> NDArray[np.uint8]:
+    """The :class:`PixelState` of grey levels, given the cut points."""
+    out = np.full(levels.shape, PixelState.UNKNOWN, dtype=np.uint8)
+    out[levels >= free_min] = PixelState.FREE
+    out[levels <= occupied_max] = PixelState.OCCUPIED
+    return out
 
 
 def canonical_levels(states: NDArray[np.uint8]) -> NDArray[np.uint8]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,10 +12,6 @@ from PIL import Image, UnidentifiedImageError
 
 from agvtwin.errors import MapError
 from agvtwin.floor.pnm import is_pgm, read_pgm
-
-# Decompression-bomb protection would refuse real maps (8000 x 8000 is common); maps are trusted
-# local files, and a truncated or corrupt one still fails with a clear error.
-Image.MAX_IMAGE_PIXELS = None
 
 
 @dataclass(frozen=True)
@@ -44,18 +41,28 @@ def read_raster(path: Path) -> Raster:
     if is_pgm(head):
         return Raster(read_pgm(path))
     try:
-        with Image.open(path) as im:
-            im.load()
-            return _from_pillow(im)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            with Image.open(path) as im:
+                im.load()
+                return _from_pillow(im, path)
     except UnidentifiedImageError:
         raise MapError(
             f"{path}: not an image agvtwin can read (use PGM, PNG, or a ROS map YAML)"
         ) from None
-    except (OSError, SyntaxError, ValueError) as exc:
-        raise MapError(f"{path}: truncated or corrupt image ({exc})") from None
+    except Image.DecompressionBombError:
+        raise MapError(
+            f"{path}: the image is larger than Pillow decodes safely; convert it to PGM, which "
+            "agvtwin reads without that limit"
+        ) from None
+    except MapError:
+        raise
+    except Exception as exc:
+        detail = f"{type(exc).__name__}: {exc}"
+        raise MapError(f"{path}: truncated or corrupt image ({detail})") from None
 
 
-def _from_pillow(im: Image.Image) -> Raster:
+def _from_pillow(im: Image.Image, path: Path) -> Raster:
     """Grey levels (or RGB) and alpha from a decoded Pillow image."""
     if im.mode == "P":
         im = im.convert("RGBA" if "transparency" in im.info else "RGB")
@@ -64,10 +71,14 @@ def _from_pillow(im: Image.Image) -> Raster:
     if im.mode == "LA":
         a = np.asarray(im)
         return Raster(np.ascontiguousarray(a[..., 0]), np.ascontiguousarray(a[..., 1]))
-    if im.mode in ("I;16", "I;16B", "I;16L", "I"):
+    if im.mode.startswith("I;16"):
         wide = np.asarray(im, dtype=np.uint32)
-        top = 65535 if im.mode.startswith("I;16") else max(int(wide.max(initial=0)), 1)
-        return Raster(((wide * 255 + top // 2) // top).astype(np.uint8))
+        return Raster(((wide * 255 + 32767) // 65535).astype(np.uint8))
+    if im.mode in ("I", "F"):
+        raise MapError(
+            f"{path}: a 32-bit {'integer' if im.mode == 'I' else 'float'} image is not a map "
+            "image; save the map as 8- or 16-bit grey PGM or PNG"
+        )
     if im.mode == "RGBA":
         a = np.asarray(im)
         return Raster(np.ascontiguousarray(a[..., :3]), np.ascontiguousarray(a[..., 3]))

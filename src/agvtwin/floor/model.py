@@ -14,13 +14,16 @@ from typing import Any
 from agvtwin.errors import ParameterError
 from agvtwin.floor.align import dominant_angle, rotate_grid
 from agvtwin.floor.components import Components, components, keep_largest
-from agvtwin.floor.graph import FloorGraph, build_graph
-from agvtwin.floor.grid import OccupancyGrid, Pose
+from agvtwin.floor.domain import Pose
+from agvtwin.floor.graph import FloorGraph, build_graph, check_wait
+from agvtwin.floor.grid import OccupancyGrid
 from agvtwin.floor.readers import read_map
 from agvtwin.floor.zoning import (
     ZoneGrid,
     best_phase,
+    check_free_fraction,
     crop_to_free,
+    crops,
     zone_grid,
     zone_pixels,
     zone_window,
@@ -81,16 +84,16 @@ class FloorModel:
             "edges": self.graph.n_edges,
             "components": self.components.count,
             "largest_component": int(self.components.sizes.max(initial=0)),
-            "zone_size": self.zones.zone_size,
+            "zone_size": round(self.zones.zone_size, 9),  # 0.35, not 0.35000000000000003
             "zone_px": self.zones.zone_px,
             "resolution": self.grid.resolution,
             "free_fraction": self.options.free_fraction,
             "wait": self.graph.wait,
             "angle_deg": self.angle_deg,
             "corner": [
-                self.zones.geometry.corner.x,
-                self.zones.geometry.corner.y,
-                self.zones.geometry.corner.yaw,
+                round(self.zones.geometry.corner.x, 9),
+                round(self.zones.geometry.corner.y, 9),
+                round(self.zones.geometry.corner.yaw, 9),
             ],
         }
 
@@ -102,10 +105,13 @@ def build_floor(grid: OccupancyGrid, options: FloorOptions = FloorOptions()) -> 
         ParameterError: for a bad option value.
         EmptyFloorError: if no zone is free.
     """
-    k = zone_pixels(options.zone_size, grid.resolution)
+    # Check every option before the expensive steps.
+    k = zone_pixels(options.zone_size, grid.resolution, grid.levels.shape)
+    check_free_fraction(options.free_fraction)
+    check_wait(options.wait)
     phase = (0, 0)
     angle = 0.0
-    if options.align:
+    if options.align and not grid.cells_are_zones:  # MovingAI cells stay the planning grid
         angle = dominant_angle(grid)
         grid = rotate_grid(grid, angle)
         phase = best_phase(grid, k)
@@ -113,8 +119,7 @@ def build_floor(grid: OccupancyGrid, options: FloorOptions = FloorOptions()) -> 
     comps = components(zones.free)
     if options.largest_component and comps.count > 1:
         zones = replace(zones, free=keep_largest(zones.free))
-        crop = not grid.cells_are_zones if options.crop is None else options.crop
-        zones = crop_to_free(grid, zones) if crop else zones
+        zones = crop_to_free(grid, zones) if crops(grid, options.crop) else zones
         comps = components(zones.free)
     graph = build_graph(zones.free, zones.geometry, options.wait)
     return FloorModel(grid, zones, comps, graph, round(math.degrees(angle), 2), options)

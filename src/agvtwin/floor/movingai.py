@@ -14,7 +14,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agvtwin.errors import MapError
-from agvtwin.floor.grid import OccupancyGrid, Pose, grid_from_free
+from agvtwin.floor.domain import Pose
+from agvtwin.floor.grid import OccupancyGrid, grid_from_free
 
 FREE_CHARS = b".GSE"
 BLOCKED_CHARS = b"@OTW"

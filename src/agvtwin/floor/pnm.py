@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from agvtwin.errors import MapError
 
 _WHITESPACE = b" \t\r\n\v\f"
+_MAX_HEADER = 1 << 20  # comments included; real headers are a few dozen bytes
 
 
 def is_pgm(head: bytes) -> bool:
@@ -63,7 +64,7 @@ def read_pgm(path: Path) -> NDArray[np.uint8]:
     """
     size = os.path.getsize(path)
     with open(path, "rb") as f:
-        head = f.read(min(size, 65536))
+        head = f.read(min(size, _MAX_HEADER))
     if not is_pgm(head):
         raise MapError(f"{path}: not a PGM image (it does not start with P2 or P5)")
     magic, (width, height, maxval), offset = _header(head, path)

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from agvtwin.errors import MapError
-from agvtwin.floor.grid import OccupancyGrid, Pose
+from agvtwin.floor.domain import Pose
+from agvtwin.floor.grid import OccupancyGrid
 from agvtwin.floor.movingai import read_movingai_map
 from agvtwin.floor.rosmap import read_image_map, read_ros_map
 
@@ -19,7 +21,7 @@ def read_map(
         path: a ROS map_server YAML (``.yaml``/``.yml``), a MovingAI ``.map``, or a plain image
             (PGM, PNG, ...), which then needs ``resolution``.
         resolution: metres per pixel of a plain image, or metres per cell of a MovingAI map
-            (default 1.0). Ignored for a YAML map, which names its own.
+            (default 1.0). Refused for a YAML map, which names its own.
         origin: world pose of the lower-left corner, for a plain image or a MovingAI map.
 
     Raises:
@@ -30,6 +32,18 @@ def read_map(
         raise MapError(f"{path}: no such file")
     if path.is_dir():
         raise MapError(f"{path}: is a directory; give a map file (.yaml, .map, .pgm or .png)")
+    if resolution is not None and not (math.isfinite(resolution) and resolution > 0):
+        raise MapError(f"{path}: --resolution must be a number > 0 (metres), got {resolution}")
+    if origin is not None and not all(map(math.isfinite, (origin.x, origin.y, origin.yaw))):
+        raise MapError(f"{path}: --origin must be finite numbers, got {origin}")
+    try:
+        return _read(path, resolution, origin)
+    except OSError as exc:  # unreadable: permissions, I/O errors, a file that vanished
+        name = exc.filename or path
+        raise MapError(f"{name}: cannot read ({exc.strerror or exc})") from None
+
+
+def _read(path: Path, resolution: float | None, origin: Pose | None) -> OccupancyGrid:
     suffix = path.suffix.lower()
     if suffix in (".yaml", ".yml"):
         if resolution is not None or origin is not None:
@@ -45,6 +59,4 @@ def read_map(
             f"{path}: a plain image needs --resolution (metres per pixel), or give the ROS map "
             "YAML that names it"
         )
-    if not resolution > 0:
-        raise MapError(f"{path}: --resolution must be > 0 metres per pixel, got {resolution}")
     return read_image_map(path, resolution=resolution, origin=origin or Pose())

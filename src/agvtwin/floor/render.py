@@ -14,7 +14,8 @@ import numpy as np
 from numpy.typing import NDArray
 from PIL import Image, ImageDraw, ImageFont
 
-from agvtwin.floor.grid import PixelState
+from agvtwin.floor.domain import PixelState
+from agvtwin.floor.grid import classify
 from agvtwin.floor.model import FloorModel
 
 MAX_SIDE = 1600
@@ -39,16 +40,19 @@ _TITLE_HEIGHT = 22
 
 
 def render_floor(model: FloorModel, max_side: int = MAX_SIDE) -> Image.Image:
-    """An RGB picture of the map with the zone grid drawn over it."""
+    """An RGB picture of the map with the zone grid drawn over it, at most ``max_side`` pixels
+    wide or high (plus the title line); big grids get less than one pixel per zone."""
     n, m = model.graph.shape
     pad = MARGIN_ZONES
-    zone_out = int(np.clip(max_side // (max(n, m) + 2 * pad), 1, 48))
+    scale = min(48.0, max_side / (max(n, m) + 2 * pad))  # output pixels per zone
+    if scale >= 1:
+        scale = float(int(scale))  # whole pixels per zone keep the grid lines crisp
     k = model.zones.zone_px
-    # Nearest map pixel for every output pixel of the zone grid and its margin.
-    steps_r = (np.arange((n + 2 * pad) * zone_out) + 0.5) * k / zone_out
-    steps_c = (np.arange((m + 2 * pad) * zone_out) + 0.5) * k / zone_out
-    rows = model.zones.row0 - pad * k + steps_r.astype(np.int64)
-    cols = model.zones.col0 - pad * k + steps_c.astype(np.int64)
+    # For every output pixel: the zone it shows (in the padded grid) and the nearest map pixel.
+    zone_r = (np.arange(int(np.ceil((n + 2 * pad) * scale))) + 0.5) / scale
+    zone_c = (np.arange(int(np.ceil((m + 2 * pad) * scale))) + 0.5) / scale
+    rows = model.zones.row0 + np.floor((zone_r - pad) * k).astype(np.int64)
+    cols = model.zones.col0 + np.floor((zone_c - pad) * k).astype(np.int64)
     inside = (
         (rows[:, None] >= 0)
         & (rows[:, None] < model.grid.height)
@@ -59,21 +63,20 @@ def render_floor(model: FloorModel, max_side: int = MAX_SIDE) -> Image.Image:
         np.clip(rows, 0, model.grid.height - 1)[:, None],
         np.clip(cols, 0, model.grid.width - 1)[None, :],
     ]
-    states = np.full(levels.shape, PixelState.UNKNOWN, dtype=np.uint8)
-    states[levels >= model.grid.free_min] = PixelState.FREE
-    states[levels <= model.grid.occupied_max] = PixelState.OCCUPIED
+    states = classify(levels, model.grid.free_min, model.grid.occupied_max)
     states[~inside] = PixelState.UNKNOWN
     base = np.repeat(_STATE_GREY[states][..., None], 3, axis=2).astype(np.float32)
     tint, alpha = _zone_tint(model)
-    tint = np.repeat(np.repeat(tint, zone_out, axis=0), zone_out, axis=1)
-    alpha = np.repeat(np.repeat(alpha, zone_out, axis=0), zone_out, axis=1)[..., None]
-    picture = base * (1 - alpha) + tint * alpha
-    if zone_out >= 6:  # grid lines on the zone borders, not in the margin
-        body_r = slice(pad * zone_out, (pad + n) * zone_out)
-        body_c = slice(pad * zone_out, (pad + m) * zone_out)
-        for line in range(pad * zone_out, (pad + n) * zone_out + 1, zone_out):
+    zr = np.minimum(zone_r.astype(np.int64), n + 2 * pad - 1)[:, None]
+    zc = np.minimum(zone_c.astype(np.int64), m + 2 * pad - 1)[None, :]
+    picture = base * (1 - alpha[zr, zc][..., None]) + tint[zr, zc] * alpha[zr, zc][..., None]
+    step = int(scale)
+    if scale >= 6:  # grid lines on the zone borders, not in the margin
+        body_r = slice(pad * step, (pad + n) * step)
+        body_c = slice(pad * step, (pad + m) * step)
+        for line in range(pad * step, (pad + n) * step + 1, step):
             picture[min(line, picture.shape[0] - 1), body_c] = 90
-        for line in range(pad * zone_out, (pad + m) * zone_out + 1, zone_out):
+        for line in range(pad * step, (pad + m) * step + 1, step):
             picture[body_r, min(line, picture.shape[1] - 1)] = 90
     body = Image.fromarray(picture.clip(0, 255).astype(np.uint8), mode="RGB")
     return _with_title(body, _title(model))

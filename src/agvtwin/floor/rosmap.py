@@ -5,7 +5,8 @@ The meaning of a pixel follows map_server: the occupancy of a grey level v is
 ``p > occupied_thresh``, free when ``p < free_thresh`` and unknown otherwise. Colour images are
 averaged over R, G and B. ``mode: scale`` also makes every pixel that is not fully opaque unknown,
 and ``mode: raw`` reads v in 0..100 as the occupancy in percent (anything else unknown). Levels
-strictly between the thresholds count as "not free" for zoning in every mode.
+strictly between the thresholds count as "not free" for zoning in every mode. In trinary mode,
+alpha is averaged in with the colour channels, as map_server does.
 """
 
 from __future__ import annotations
@@ -16,12 +17,14 @@ from typing import Literal
 import numpy as np
 import yaml
 from numpy.typing import NDArray
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, FiniteFloat, ValidationError, field_validator
 
 from agvtwin.errors import MapError, describe_validation_error
-from agvtwin.floor.grid import OccupancyGrid, PixelState, Pose, canonical_levels
+from agvtwin.floor.domain import PixelState, Pose
+from agvtwin.floor.grid import OccupancyGrid, canonical_levels
 from agvtwin.floor.images import Raster, read_raster
 
+MapMode = Literal["trinary", "scale", "raw"]
 DEFAULT_OCCUPIED_THRESH = 0.65
 DEFAULT_FREE_THRESH = 0.196
 
@@ -32,12 +35,12 @@ class RosMapMeta(BaseModel):
     model_config = ConfigDict(extra="ignore")
 
     image: str
-    resolution: float = Field(gt=0)
-    origin: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    resolution: FiniteFloat = Field(gt=0)
+    origin: list[FiniteFloat] = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     negate: bool = False
-    occupied_thresh: float = Field(default=DEFAULT_OCCUPIED_THRESH, ge=0, le=1)
-    free_thresh: float = Field(default=DEFAULT_FREE_THRESH, ge=0, le=1)
-    mode: Literal["trinary", "scale", "raw"] = "trinary"
+    occupied_thresh: FiniteFloat = Field(default=DEFAULT_OCCUPIED_THRESH, ge=0, le=1)
+    free_thresh: FiniteFloat = Field(default=DEFAULT_FREE_THRESH, ge=0, le=1)
+    mode: MapMode = "trinary"
 
     @field_validator("origin")
     @classmethod
@@ -128,7 +131,7 @@ def raster_to_grid(
     negate: bool = False,
     occupied_thresh: float = DEFAULT_OCCUPIED_THRESH,
     free_thresh: float = DEFAULT_FREE_THRESH,
-    mode: str = "trinary",
+    mode: MapMode = "trinary",
     source: str = "<memory>",
 ) -> OccupancyGrid:
     """Turn image pixels into an occupancy grid with map_server's semantics."""
@@ -140,7 +143,8 @@ def raster_to_grid(
             f"({occupied_thresh})"
         )
     unknown = raster.alpha < 255 if (mode == "scale" and raster.alpha is not None) else None
-    if raster.is_colour or mode == "raw":
+    alpha_averaged = mode == "trinary" and raster.alpha is not None
+    if raster.is_colour or mode == "raw" or alpha_averaged:
         return _converted(
             raster, resolution, origin, negate, occupied_thresh, free_thresh, mode, source, unknown
         )
@@ -155,7 +159,7 @@ def raster_to_grid(
     if unknown is not None and unknown.any():
         if occupied_max + 1 < free_min:
             levels = levels.copy()
-            levels[unknown] = (occupied_max + free_min) // 2
+            levels[unknown] = (occupied_max + free_min) // 2  # OccupancyGrid.unknown_level
         else:  # no grey level is unknown with these thresholds: convert to canonical levels
             pixel_states = states[levels]
             pixel_states[unknown] = PixelState.UNKNOWN
@@ -179,17 +183,23 @@ def _converted(
     negate: bool,
     occupied_thresh: float,
     free_thresh: float,
-    mode: str,
+    mode: MapMode,
     source: str,
     unknown: NDArray[np.bool_] | None,
 ) -> OccupancyGrid:
-    """Colour or raw maps: classify every pixel through a look-up table, canonical levels."""
-    if raster.is_colour:
-        total = raster.pixels.sum(axis=2, dtype=np.uint16)  # 3 x the mean, kept exact
-        mean = np.arange(766, dtype=np.float64) / 3.0
-    else:
-        total = raster.pixels
-        mean = np.arange(256, dtype=np.float64)
+    """Colour, raw or trinary-with-alpha maps: classify every pixel by the mean of its channels
+    through a look-up table, into canonical levels.
+
+    As map_server does, trinary mode averages alpha in with the colour channels (a transparent
+    white pixel is not free); the other modes average the colour channels only.
+    """
+    channels = [raster.pixels[..., i] for i in range(3)] if raster.is_colour else [raster.pixels]
+    if mode == "trinary" and raster.alpha is not None:
+        channels.append(raster.alpha)
+    total = np.zeros(raster.pixels.shape[:2], dtype=np.uint16)
+    for channel in channels:
+        total += channel  # the sum keeps the mean exact: mean = total / len(channels)
+    mean = np.arange(255 * len(channels) + 1, dtype=np.float64) / len(channels)
     if negate:
         mean = 255.0 - mean
     if mode == "raw":

@@ -17,46 +17,14 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
+from scipy import ndimage
 
 from agvtwin.errors import EmptyFloorError, ParameterError
-from agvtwin.floor.grid import OccupancyGrid, Pose
+from agvtwin.floor.domain import Pose, ZoneGeometry
+from agvtwin.floor.grid import OccupancyGrid
 
 CHUNK_ZONE_ROWS = 64
-
-
-@dataclass(frozen=True)
-class ZoneGeometry:
-    """Where the zones lie in the world.
-
-    Attributes:
-        rows: number of zone rows ``n``.
-        cols: number of zone columns ``m``.
-        zone_size: side of a zone in metres.
-        corner: world pose of the top-left corner of zone ``(0, 0)``; its yaw is the direction
-            of increasing column ``b``; increasing row ``a`` points 90 degrees clockwise of it.
-    """
-
-    rows: int
-    cols: int
-    zone_size: float
-    corner: Pose
-
-    def centres(
-        self, a: ArrayLike, b: ArrayLike
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """World coordinates (metres) of the centres of zones ``(a, b)``."""
-        fa = np.asarray(a, dtype=np.float64)
-        fb = np.asarray(b, dtype=np.float64)
-        return self.corner.apply((fb + 0.5) * self.zone_size, -(fa + 0.5) * self.zone_size)
-
-    def locate(self, x: ArrayLike, y: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-        """Zone ``(a, b)`` that contains world points; may lie outside ``rows x cols``."""
-        lx, ly = self.corner.invert(x, y)
-        return (
-            np.floor(-ly / self.zone_size).astype(np.int64),
-            np.floor(lx / self.zone_size).astype(np.int64),
-        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,14 +51,17 @@ class ZoneGrid:
         return self.geometry.zone_size
 
 
-def zone_pixels(zone_size: float, resolution: float) -> int:
+def zone_pixels(
+    zone_size: float, resolution: float, image_shape: tuple[int, ...] | None = None
+) -> int:
     """Whole pixels per zone side for a zone size in metres.
 
     A zone that is not a whole number of pixels is rounded to the nearest one, and the effective
     zone size (``zone_px * resolution``) is what the floor model reports.
 
     Raises:
-        ParameterError: if the zone size is not positive or smaller than one pixel.
+        ParameterError: if the zone size is not positive, smaller than one pixel, or (given the
+            image's shape) larger than the whole map.
     """
     if not (isinstance(zone_size, (int, float)) and math.isfinite(zone_size) and zone_size > 0):
         raise ParameterError(
@@ -102,7 +73,14 @@ def zone_pixels(zone_size: float, resolution: float) -> int:
             f"zone size {zone_size} m is smaller than one pixel of this map ({resolution} m); "
             f"use --zone-size {resolution} or more"
         )
-    return max(1, round(ratio))
+    k = max(1, round(ratio))
+    if image_shape is not None and k > max(image_shape[:2]):
+        h, w = image_shape[:2]
+        raise ParameterError(
+            f"zone size {zone_size} m is larger than the whole map ({w * resolution:g} m x "
+            f"{h * resolution:g} m); use a smaller --zone-size"
+        )
+    return k
 
 
 def zone_grid(
@@ -126,14 +104,10 @@ def zone_grid(
         ParameterError: for a bad zone size, fraction or phase.
         EmptyFloorError: if no zone is free.
     """
-    k = zone_pixels(zone_size, grid.resolution)
-    if not 0 < free_fraction <= 1:
-        raise ParameterError(
-            f"free fraction (--free-fraction) must be in (0, 1], got {free_fraction}"
-        )
+    k = zone_pixels(zone_size, grid.resolution, grid.levels.shape)
+    check_free_fraction(free_fraction)
     if not all(0 <= p < k for p in phase):
         raise ParameterError(f"phase {phase} must lie in [0, {k}) pixels")
-    crop = not grid.cells_are_zones if crop is None else crop
     if free_fraction >= 1.0:
         free = _all_free_zones(grid.levels, grid.free_min, k, phase)
     else:
@@ -146,7 +120,21 @@ def zone_grid(
             f"fraction {free_fraction:g}; try a smaller --zone-size or a lower --free-fraction"
         )
     zones = make_zone_grid(grid, free, k, row0, col0)
-    return crop_to_free(grid, zones) if crop else zones
+    return crop_to_free(grid, zones) if crops(grid, crop) else zones
+
+
+def crops(grid: OccupancyGrid, crop: bool | None) -> bool:
+    """Whether zoning crops to the free zones: by default yes, except for maps whose cells are
+    zones already (MovingAI), which keep their own indices."""
+    return not grid.cells_are_zones if crop is None else crop
+
+
+def check_free_fraction(free_fraction: float) -> None:
+    """Raise :class:`ParameterError` unless the fraction lies in (0, 1]."""
+    if not 0 < free_fraction <= 1:
+        raise ParameterError(
+            f"free fraction (--free-fraction) must be in (0, 1], got {free_fraction}"
+        )
 
 
 def crop_to_free(grid: OccupancyGrid, zones: ZoneGrid) -> ZoneGrid:
@@ -213,7 +201,8 @@ def _mostly_free_zones(
     padded = np.zeros((n * k, m * k), dtype=np.uint8)
     padded[top : top + mask.shape[0], left : left + mask.shape[1]] = mask
     counts = block_reduce(padded, k, np.add, dtype=np.uint32)
-    return np.asarray(counts >= math.ceil(fraction * k * k - 1e-9), dtype=np.bool_)
+    need = max(1, math.ceil(fraction * k * k - 1e-9))  # a free zone has at least one free pixel
+    return np.asarray(counts >= need, dtype=np.bool_)
 
 
 def block_reduce(
@@ -258,21 +247,28 @@ def _reduce_columns(bands: NDArray[Any], k: int, ufunc: np.ufunc) -> NDArray[Any
 def best_phase(grid: OccupancyGrid, k: int) -> tuple[int, int]:
     """The lattice offset ``(rows, cols)`` that gives the most wholly free zones.
 
-    Every row offset costs one pass over the image and every column offset a pass over a
-    ``k``-times smaller array, so an exhaustive search is cheap. Ties go to the smallest offset.
+    A running minimum over every ``k x k`` window (two 1-D passes over the image) gives each
+    possible zone's minimum at once; every offset then only samples it with stride ``k``, so the
+    exhaustive search over all ``k^2`` offsets costs about one more pass. Ties go to the
+    smallest offset.
     """
-    levels = grid.levels
+    if k == 1:
+        return (0, 0)
+    window = ndimage.minimum_filter1d(grid.levels, k, axis=0, mode="nearest")
+    window = ndimage.minimum_filter1d(window, k, axis=1, mode="nearest")
+    centre = k // 2  # window[r, c] is the minimum over rows r-k//2 .. r-k//2+k-1, same for c
+    height, width = grid.levels.shape
     best, best_count = (0, 0), -1
-    for pr in range(k if k > 1 else 1):
-        whole_r = (levels.shape[0] - pr) // k
-        if whole_r == 0:
-            continue
-        bands = _reduce_rows(levels[pr : pr + whole_r * k], k, np.minimum)
-        for pc in range(k if k > 1 else 1):
-            whole_c = (levels.shape[1] - pc) // k
-            if whole_c == 0:
+    for pr in range(k):
+        whole_r = (height - pr) // k
+        for pc in range(k):
+            whole_c = (width - pc) // k
+            if whole_r == 0 or whole_c == 0:
                 continue
-            zones = _reduce_columns(bands[:, pc : pc + whole_c * k], k, np.minimum)
+            zones = window[
+                pr + centre : pr + centre + whole_r * k : k,
+                pc + centre : pc + centre + whole_c * k : k,
+            ]
             count = int(np.count_nonzero(zones >= grid.free_min))
             if count > best_count:
                 best, best_count = (pr, pc), count
