@@ -44,3 +44,15 @@ def describe_validation_error(source: str, exc: ValidationError) -> str:
         where = where.replace(".[", "[") or "(top level)"
         problems.append(f"{where}: {err['msg']}")
     return f"{source}: " + "; ".join(problems)
+
+
+class PlanError(AgvtwinError):
+    """A planning instance is malformed (a start or goal off the floor, two AGVs on one zone)."""
+
+
+class PlanValidationError(AgvtwinError):
+    """A plan breaks a rule: wrong start or goal, a jump, a vertex or a swap conflict.
+
+    Raised by the validator before any plan leaves the planner: a bug in a planner must never
+    reach a vehicle.
+    """

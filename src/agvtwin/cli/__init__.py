@@ -10,17 +10,19 @@ import sys
 
 import typer
 
-from agvtwin.cli import bench, floor
+from agvtwin.cli import bench, floor, plan
 from agvtwin.errors import AgvtwinError
 
 app = typer.Typer(
     name="agvtwin",
-    help="Digital-twin-assisted fleet controller for AGVs: from a map image to the floor graph.",
+    help="Digital-twin-assisted fleet controller for AGVs: floor graphs from map images, and "
+    "collision-free plans for the fleet.",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
 )
 app.command(name="floor")(floor.floor_command)
+app.command(name="plan")(plan.plan_command)
 app.add_typer(bench.app, name="bench")
 
 

@@ -1,0 +1,152 @@
+"""The front door of the second control layer: ``plan(instance, options) -> PlanResult``.
+
+Every planner runs on the same prepared data (compact vertex ids, one distance table per goal),
+and every plan it returns is validated before it leaves this module: a planner bug raises
+:class:`~agvtwin.errors.PlanValidationError` instead of reaching a vehicle.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from agvtwin.errors import ParameterError, PlanError
+from agvtwin.planning.domain import Instance, PlanOptions, PlanResult
+from agvtwin.planning.lacam import plan_lacam
+from agvtwin.planning.lattice import UNREACHABLE, Lattice, distance_table, lattice_of
+from agvtwin.planning.paper import plan_paper
+from agvtwin.planning.pibt import plan_pibt
+from agvtwin.planning.validate import validate_plan
+
+
+@dataclass(frozen=True, eq=False)
+class Prepared:
+    """An instance in the planners' terms."""
+
+    lattice: Lattice
+    dist: NDArray[np.int32]
+    starts: NDArray[np.int32]
+    goals: NDArray[np.int32]
+
+
+@dataclass
+class Outcome:
+    """What a planner hands back to :func:`plan` (vertex ids)."""
+
+    configs: NDArray[np.int32] | None
+    solved: bool
+    time_to_first: float | None = None
+    deadlock: bool = False
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+def prepare(instance: Instance) -> Prepared:
+    """Vertex ids and distance tables; raises PlanError for a goal an AGV cannot reach."""
+    lattice = lattice_of(instance.graph)
+    starts = lattice.vertices(instance.starts)
+    goals = lattice.vertices(instance.goals)
+    dist = distance_table(lattice, goals)
+    unreachable = dist[np.arange(starts.size), starts] >= UNREACHABLE
+    if unreachable.any():
+        i = int(np.flatnonzero(unreachable)[0])
+        raise PlanError(
+            f"AGV {i} cannot reach its goal {instance.graph.zone(int(instance.goals[i]))} from "
+            f"{instance.graph.zone(int(instance.starts[i]))}: they lie in different parts of "
+            "the floor"
+        )
+    return Prepared(lattice, dist, starts, goals)
+
+
+def _paper(p: Prepared, options: PlanOptions) -> Outcome:
+    out = plan_paper(p.lattice.nbr, p.dist, p.starts, p.goals, options.time_limit)
+    zone = p.lattice.zone_of_vertex
+    waits = [  # in zones, like everything that leaves the planner
+        replace(
+            w,
+            waiting_zone=int(zone[w.waiting_zone]),
+            collision_area=tuple(int(zone[v]) for v in w.collision_area),
+        )
+        for w in out.waits
+    ]
+    info: dict[str, Any] = {"waits": len(waits), "wait_list": waits}
+    if out.deadlock:
+        info["deadlock_agents"] = list(out.deadlock_agents)
+        info["collision_area"] = [int(z) for z in p.lattice.zones(np.array(out.collision_area))]
+    return Outcome(
+        out.configs if out.solved else None, out.solved, deadlock=out.deadlock, info=info
+    )
+
+
+def _pibt(p: Prepared, options: PlanOptions) -> Outcome:
+    configs, solved = plan_pibt(
+        p.lattice.nbr, p.dist, p.starts, p.goals, options.time_limit, options.seed
+    )
+    return Outcome(configs if solved else None, solved, info={"steps": int(configs.shape[0] - 1)})
+
+
+def _lacam_with(star: bool) -> Callable[[Prepared, PlanOptions], Outcome]:
+    def run(p: Prepared, options: PlanOptions) -> Outcome:
+        out = plan_lacam(
+            p.lattice.nbr, p.dist, p.starts, p.goals, options.time_limit, options.seed, star=star
+        )
+        info = {"nodes": out.nodes, "iterations": out.iterations, "optimal": out.optimal}
+        return Outcome(out.configs, out.solved, out.time_to_first, info=info)
+
+    return run
+
+
+PLANNERS: dict[str, Callable[[Prepared, PlanOptions], Outcome]] = {
+    "paper": _paper,
+    "pibt": _pibt,
+    "lacam": _lacam_with(star=True),
+    "lacam-first": _lacam_with(star=False),
+}
+"""Planners by name: ``paper`` (Dijkstra per AGV + waiting, the paper's baseline), ``pibt``
+(PIBT with swap, fast, incomplete), ``lacam`` (LaCAM*, complete and anytime: it improves the
+plan until the time limit), ``lacam-first`` (LaCAM, stops at the first plan)."""
+
+
+def plan(instance: Instance, options: PlanOptions = PlanOptions()) -> PlanResult:
+    """Plan collision-free paths for every AGV of an instance.
+
+    Raises:
+        ParameterError: for an unknown planner or a bad time limit.
+        PlanError: when an AGV cannot reach its goal at all.
+        PlanValidationError: if a planner produced an invalid plan (a bug, never a user error).
+    """
+    planner = PLANNERS.get(options.planner)
+    if planner is None:
+        raise ParameterError(
+            f"unknown planner {options.planner!r}; choose one of {', '.join(PLANNERS)}"
+        )
+    if not options.time_limit > 0:
+        raise ParameterError(f"time limit must be > 0 seconds, got {options.time_limit}")
+    t0 = time.perf_counter()
+    prepared = prepare(instance)
+    out = planner(prepared, options)
+    comp_time = time.perf_counter() - t0
+    n = instance.n_agents
+    if out.solved and out.configs is not None:
+        zones = prepared.lattice.zones(out.configs).astype(np.int64)
+        validate_plan(instance, zones)
+    else:
+        zones = np.empty((0, n), dtype=np.int64)
+    first = out.time_to_first if out.time_to_first is not None else comp_time
+    info = dict(out.info)
+    lengths = prepared.dist[np.arange(n), prepared.starts].astype(np.int64)
+    info["soc_lb"] = int(lengths.sum())
+    info["makespan_lb"] = int(lengths.max(initial=0))
+    return PlanResult(
+        zones,
+        out.solved and out.configs is not None,
+        options.planner,
+        comp_time,
+        first,
+        out.deadlock,
+        info,
+    )

@@ -1,0 +1,96 @@
+"""The planners' view of the floor: free zones as compact vertex ids with 4-neighbour lists.
+
+Planner kernels (numba) work on vertex ids ``0..V-1`` of the free zones only and a table
+``nbr[V, 4]`` of neighbours in heading order E, S, W, N (-1 where there is none); distances to a
+goal come from one breadth-first search each. The H of eq. (1) is the source: its off-diagonal
+entries are exactly these neighbour pairs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from agvtwin.floor.graph import FloorGraph
+
+UNREACHABLE = np.int32(2**30)
+"""Distance of a vertex that cannot reach the goal (large, but sums of many stay in int64)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Lattice:
+    """Free zones as vertices.
+
+    Attributes:
+        vertex_of_zone: ``(n*m,)`` int32, the vertex id of each zone or -1 when not free.
+        zone_of_vertex: ``(V,)`` int64, the zone of each vertex.
+        nbr: ``(V, 4)`` int32, neighbours east, south, west, north (-1: none).
+    """
+
+    vertex_of_zone: NDArray[np.int32]
+    zone_of_vertex: NDArray[np.int64]
+    nbr: NDArray[np.int32]
+
+    @property
+    def n_vertices(self) -> int:
+        """Number of free zones V."""
+        return int(self.zone_of_vertex.size)
+
+    def vertices(self, zones: NDArray[np.int64]) -> NDArray[np.int32]:
+        """Vertex ids of free zones."""
+        return self.vertex_of_zone[np.asarray(zones, dtype=np.int64)]
+
+    def zones(self, vertices: NDArray[np.int32]) -> NDArray[np.int64]:
+        """Zones of vertex ids."""
+        return self.zone_of_vertex[np.asarray(vertices, dtype=np.int64)]
+
+
+def lattice_of(graph: FloorGraph) -> Lattice:
+    """The vertex view of a floor graph."""
+    n, m = graph.shape
+    free = graph.free
+    zone_of_vertex = np.flatnonzero(free.ravel()).astype(np.int64)
+    vertex_of_zone = np.full(n * m, -1, dtype=np.int32)
+    vertex_of_zone[zone_of_vertex] = np.arange(zone_of_vertex.size, dtype=np.int32)
+    grid = vertex_of_zone.reshape(n, m)
+    padded = np.full((n + 2, m + 2), -1, dtype=np.int32)
+    padded[1:-1, 1:-1] = grid
+    a, b = np.divmod(zone_of_vertex, m)
+    a, b = a + 1, b + 1
+    nbr = np.stack(
+        [padded[a, b + 1], padded[a + 1, b], padded[a, b - 1], padded[a - 1, b]], axis=1
+    ).astype(np.int32)
+    return Lattice(vertex_of_zone, zone_of_vertex, np.ascontiguousarray(nbr))
+
+
+@njit(cache=True)
+def bfs_distances(nbr: NDArray[np.int32], source: int) -> NDArray[np.int32]:
+    """Hop distance from every vertex to ``source`` (UNREACHABLE where there is no path)."""
+    v_count = nbr.shape[0]
+    dist = np.full(v_count, UNREACHABLE, dtype=np.int32)
+    queue = np.empty(v_count, dtype=np.int32)
+    dist[source] = 0
+    queue[0] = source
+    head, tail = 0, 1
+    while head < tail:
+        v = queue[head]
+        head += 1
+        for k in range(4):
+            u = nbr[v, k]
+            if u >= 0 and dist[u] == UNREACHABLE:
+                dist[u] = dist[v] + 1
+                queue[tail] = u
+                tail += 1
+    return dist
+
+
+def distance_table(lattice: Lattice, goals: NDArray[np.int32]) -> NDArray[np.int32]:
+    """``(N, V)`` distances from every vertex to each agent's goal; one BFS per distinct goal."""
+    unique, inverse = np.unique(goals, return_inverse=True)
+    rows = np.empty((unique.size, lattice.n_vertices), dtype=np.int32)
+    for k, g in enumerate(unique):
+        rows[k] = bfs_distances(lattice.nbr, int(g))
+    return rows[inverse]
