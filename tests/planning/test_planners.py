@@ -1,9 +1,14 @@
+import time
+
 import numpy as np
 import pytest
 
 from agvtwin.errors import ParameterError, PlanError
-from agvtwin.planning import PLANNERS, PlanOptions, plan
+from agvtwin.planning import PLANNERS, PlanOptions, plan, validate_plan
+from agvtwin.planning.api import prepare
 from agvtwin.planning.lattice import bfs_distances, lattice_of
+from agvtwin.planning.pibt import plan_pibt
+from agvtwin.planning.refine import refine
 from tests.planning.conftest import floor, instance, optimal_sum_of_loss
 
 BAY = ["##.##", "....."]  # a corridor with one passing bay
@@ -22,7 +27,7 @@ def test_lattice_lists_neighbours_east_south_west_north() -> None:
     assert dist[lat.vertex_of_zone[g.index(0, 1)]] == 4
 
 
-@pytest.mark.parametrize("name", ["lacam", "lacam-first", "pibt"])
+@pytest.mark.parametrize("name", ["lacam", "lacam-star", "lacam-first", "pibt"])
 def test_two_agvs_swap_through_a_passing_bay(name) -> None:
     inst = instance(BAY, [(1, 0), (1, 4)], [(1, 4), (1, 0)])
     result = plan(inst, PlanOptions(planner=name, time_limit=2.0))
@@ -109,3 +114,47 @@ def test_bad_requests_raise() -> None:
         instance(OPEN, [(0, 0), (0, 0)], [(0, 1), (0, 2)])
     with pytest.raises(PlanError, match="not a free zone"):
         instance([".#."], [(0, 1)], [(0, 2)])
+
+
+def test_prioritized_planning_solves_an_open_floor() -> None:
+    inst = instance(OPEN, [(0, 0), (0, 4), (2, 0), (2, 4)], [(2, 4), (2, 0), (0, 4), (0, 0)])
+    result = plan(inst, PlanOptions(planner="prioritized", time_limit=2.0))
+    assert result.solved and result.sum_of_costs >= result.info["soc_lb"]
+
+
+def test_prioritized_planning_reports_failure_in_a_dead_end() -> None:
+    inst = instance(CORRIDOR, [(0, 0), (0, 4)], [(0, 4), (0, 0)])
+    assert not plan(inst, PlanOptions(planner="prioritized", time_limit=0.3)).solved
+
+
+def test_lns_refinement_never_makes_a_plan_worse() -> None:
+
+    layout = ["........", "..#..#..", "........", "..#..#..", "........"]
+    starts = [(0, 0), (0, 7), (4, 0), (4, 7), (2, 0), (2, 7)]
+    goals = [(4, 7), (4, 0), (0, 7), (0, 0), (2, 7), (2, 0)]
+    inst = instance(layout, starts, goals)
+    p = prepare(inst)
+    configs, solved = plan_pibt(p.lattice.nbr, p.dist, p.starts, p.goals, 1.0, 0)
+    assert solved
+    before = _sum_of_costs(configs, p.goals)
+    better, _ = refine(p.lattice.nbr, p.dist, configs, p.goals, time.perf_counter() + 0.5, 0)
+    validate_plan(inst, p.lattice.zones(better))
+    assert _sum_of_costs(better, p.goals) <= before
+
+
+def _sum_of_costs(configs: np.ndarray, goals: np.ndarray) -> int:
+    away = configs != goals
+    last = np.where(away.any(axis=0), configs.shape[0] - 1 - np.argmax(away[::-1], axis=0), -1)
+    return int((last + 1).sum())
+
+
+def test_lacam_with_lns_reaches_a_plan_on_a_dense_floor() -> None:
+    layout = [".......", "..#.#..", ".......", "..#.#..", "......."]
+    g_free = [(a, b) for a in range(5) for b in range(7) if layout[a][b] == "."]
+    rng = np.random.default_rng(1)
+    starts = [g_free[k] for k in rng.permutation(len(g_free))[:14]]
+    goals = [g_free[k] for k in rng.permutation(len(g_free))[:14]]
+    inst = instance(layout, starts, goals)
+    result = plan(inst, PlanOptions(planner="lacam", time_limit=1.0))
+    assert result.solved  # validated inside plan()
+    assert result.sum_of_costs >= result.info["soc_lb"]

@@ -8,13 +8,16 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.progress import Progress, TextColumn
 from rich.table import Table
 
+from agvtwin.bench import mapf
 from agvtwin.bench.data import shared_dir
 from agvtwin.bench.floor import GOAL_RATIO, as_rows, run_floor_bench
 from agvtwin.bench.machine import describe_machine, machine_info
 from agvtwin.cli.output import console as make_console
 from agvtwin.errors import ExportError, ParameterError
+from agvtwin.planning import PLANNERS
 
 app = typer.Typer(
     help="Measure speed and quality on public maps and benchmarks (../shared by default, or "
@@ -97,4 +100,75 @@ def floor_bench(
     console.print(table)
     if out is not None:
         write_rows(out, as_rows(results), dict(machine_info()))
+        console.print(f"written {out}")
+
+
+@app.command("mapf")
+def mapf_bench(
+    suite: Annotated[str, typer.Option(help="Suite: default (89 instances) or quick.")] = "default",
+    planners: Annotated[
+        str, typer.Option(help=f"Comma-separated planners ({', '.join(PLANNERS)}).")
+    ] = "lacam,paper",
+    time_limit: Annotated[float, typer.Option(help="Seconds per instance.")] = 10.0,
+    seed: Annotated[int, typer.Option(help="Planner seed.")] = 0,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            help="Also write every run: .json (with the machine) or .csv.", show_default=False
+        ),
+    ] = None,
+) -> None:
+    """Run planners over MovingAI maps and scenarios from SHARED/benchmarks/movingai."""
+    if suite not in mapf.SUITES:
+        raise ParameterError(f"unknown suite {suite!r}; choose one of {', '.join(mapf.SUITES)}")
+    chosen = [p.strip() for p in planners.split(",") if p.strip()]
+    unknown = [p for p in chosen if p not in PLANNERS]
+    if unknown or not chosen:
+        raise ParameterError(f"unknown planner(s) {unknown}; choose from {', '.join(PLANNERS)}")
+    if not time_limit > 0:
+        raise ParameterError(f"--time-limit must be > 0 seconds, got {time_limit}")
+    shared = shared_dir()
+    if not (shared / "benchmarks" / "movingai").is_dir():
+        raise ParameterError(f"{shared}/benchmarks/movingai not found; set $AGVTWIN_SHARED")
+    cases = mapf.SUITES[suite]()
+    console = make_console()
+    console.print(f"machine: {describe_machine()}")
+    runs: list[mapf.Run] = []
+    with Progress(
+        *Progress.get_default_columns(), TextColumn("{task.fields[now]}"), console=console
+    ) as progress:
+        task = progress.add_task("mapf", total=len(cases) * len(chosen), now="")
+        for run in mapf.run_suite(shared, cases, chosen, time_limit, seed):
+            runs.append(run)
+            progress.update(task, advance=1, now=f"{run.planner} {run.scen_name} N={run.agents}")
+    table = Table(title=f"agvtwin bench mapf ({suite}, {time_limit:g} s per instance)")
+    for col in (
+        "planner",
+        "map",
+        "N",
+        "instances",
+        "success",
+        "deadlocks",
+        "first (mean)",
+        "first (max)",
+        "SoC / LB",
+        "makespan / LB",
+    ):
+        table.add_column(col, justify="left" if col in ("planner", "map") else "right")
+    for row in mapf.summarise(runs):
+        table.add_row(
+            row.planner,
+            row.map_name,
+            str(row.agents),
+            str(row.instances),
+            f"{100 * row.success:.0f} %",
+            f"{100 * row.deadlock_share:.0f} %",
+            f"{row.first_mean_s:.3f} s",
+            f"{row.first_max_s:.3f} s",
+            f"{row.soc_ratio:.3f}",
+            f"{row.makespan_ratio:.3f}",
+        )
+    console.print(table)
+    if out is not None:
+        write_rows(out, mapf.as_dicts(runs), dict(machine_info()))
         console.print(f"written {out}")

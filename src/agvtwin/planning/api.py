@@ -16,11 +16,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agvtwin.errors import ParameterError, PlanError
+from agvtwin.floor.domain import Pose, ZoneGeometry
+from agvtwin.floor.graph import build_graph
 from agvtwin.planning.domain import Instance, PlanOptions, PlanResult
 from agvtwin.planning.lacam import plan_lacam
 from agvtwin.planning.lattice import UNREACHABLE, Lattice, distance_table, lattice_of
 from agvtwin.planning.paper import plan_paper
 from agvtwin.planning.pibt import plan_pibt
+from agvtwin.planning.refine import plan_prioritized, refine
 from agvtwin.planning.validate import validate_plan
 
 
@@ -89,26 +92,82 @@ def _pibt(p: Prepared, options: PlanOptions) -> Outcome:
     return Outcome(configs if solved else None, solved, info={"steps": int(configs.shape[0] - 1)})
 
 
-def _lacam_with(star: bool) -> Callable[[Prepared, PlanOptions], Outcome]:
+def _lacam_with(star: bool, lns: bool) -> Callable[[Prepared, PlanOptions], Outcome]:
     def run(p: Prepared, options: PlanOptions) -> Outcome:
+        t0 = time.perf_counter()
+        deadline = t0 + options.time_limit
         out = plan_lacam(
-            p.lattice.nbr, p.dist, p.starts, p.goals, options.time_limit, options.seed, star=star
+            p.lattice.nbr,
+            p.dist,
+            p.starts,
+            p.goals,
+            options.time_limit,
+            options.seed,
+            star=star,
+            improve_for=LACAM_SHARE * options.time_limit if lns else None,
         )
-        info = {"nodes": out.nodes, "iterations": out.iterations, "optimal": out.optimal}
-        return Outcome(out.configs, out.solved, out.time_to_first, info=info)
+        info: dict[str, Any] = {
+            "nodes": out.nodes,
+            "iterations": out.iterations,
+            "optimal": out.optimal,
+        }
+        configs = out.configs
+        if lns and configs is not None and not out.optimal and time.perf_counter() < deadline:
+            configs, accepted = refine(
+                p.lattice.nbr, p.dist, configs, p.goals, deadline, options.seed
+            )
+            info["lns_accepted"] = accepted
+        return Outcome(configs, out.solved, out.time_to_first, info=info)
 
     return run
+
+
+def _prioritized(p: Prepared, options: PlanOptions) -> Outcome:
+    configs = plan_prioritized(
+        p.lattice.nbr, p.dist, p.starts, p.goals, options.time_limit, options.seed
+    )
+    return Outcome(configs, configs is not None)
 
 
 PLANNERS: dict[str, Callable[[Prepared, PlanOptions], Outcome]] = {
     "paper": _paper,
     "pibt": _pibt,
-    "lacam": _lacam_with(star=True),
-    "lacam-first": _lacam_with(star=False),
+    "prioritized": _prioritized,
+    "lacam": _lacam_with(star=True, lns=True),
+    "lacam-star": _lacam_with(star=True, lns=False),
+    "lacam-first": _lacam_with(star=False, lns=False),
 }
-"""Planners by name: ``paper`` (Dijkstra per AGV + waiting, the paper's baseline), ``pibt``
-(PIBT with swap, fast, incomplete), ``lacam`` (LaCAM*, complete and anytime: it improves the
-plan until the time limit), ``lacam-first`` (LaCAM, stops at the first plan)."""
+"""Planners by name:
+
+- ``paper``: Dijkstra per AGV plus the waiting strategy, the paper's baseline;
+- ``pibt``: PIBT with swap; fast, incomplete;
+- ``prioritized``: prioritised planning with space-time A*, random restarts;
+- ``lacam``: LaCAM* (complete), which searches on for a share of the time after its first
+  plan (and proves small instances optimal), then an LNS refiner for the rest of the time;
+- ``lacam-star``: LaCAM* alone until the time limit;
+- ``lacam-first``: LaCAM, which stops at its first plan.
+"""
+
+LACAM_SHARE = 0.2
+"""Share of the time limit that ``lacam`` gives LaCAM* after the first plan, before LNS."""
+
+
+_compiled = False
+
+
+def _compile_kernels() -> None:
+    """Compile (or load from numba's cache) every planner kernel once per process, on a tiny
+    floor, so that the time limit is spent planning, not compiling."""
+    global _compiled
+    if _compiled:
+        return
+    _compiled = True
+    free = np.ones((3, 5), dtype=bool)
+    geometry = ZoneGeometry(3, 5, 1.0, Pose())
+    tiny = Instance(build_graph(free, geometry), np.array([0, 4]), np.array([4, 0]))
+    p = prepare(tiny)
+    for planner in PLANNERS.values():
+        planner(p, PlanOptions(time_limit=0.05))
 
 
 def plan(instance: Instance, options: PlanOptions = PlanOptions()) -> PlanResult:
@@ -126,6 +185,7 @@ def plan(instance: Instance, options: PlanOptions = PlanOptions()) -> PlanResult
         )
     if not options.time_limit > 0:
         raise ParameterError(f"time limit must be > 0 seconds, got {options.time_limit}")
+    _compile_kernels()
     t0 = time.perf_counter()
     prepared = prepare(instance)
     out = planner(prepared, options)

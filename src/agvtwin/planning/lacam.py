@@ -411,8 +411,10 @@ def plan_lacam(
     time_limit: float,
     seed: int,
     star: bool = True,
+    improve_for: float | None = None,
 ) -> LacamOutcome:
-    """Run LaCAM* (or plain LaCAM with ``star=False``) until the time limit."""
+    """Run LaCAM* (or plain LaCAM with ``star=False``) until the time limit, or until
+    ``improve_for`` seconds after the first solution."""
     t0 = time.perf_counter()
     n = int(starts.size)
     v_count = int(nbr.shape[0])
@@ -513,6 +515,8 @@ def plan_lacam(
             time_to_first = now - t0
             if not star:
                 break
+            if improve_for is not None:
+                deadline = min(deadline, now + improve_for)
         elif status == GROW_L:
             lnodes = [np.concatenate([a, np.empty_like(a)]) for a in lnodes]
         elif status == GROW_E:
