@@ -50,9 +50,10 @@ class PlanError(AgvtwinError):
     """A planning instance is malformed (a start or goal off the floor, two AGVs on one zone)."""
 
 
-class PlanValidationError(AgvtwinError):
+class PlanValidationError(Exception):
     """A plan breaks a rule: wrong start or goal, a jump, a vertex or a swap conflict.
 
-    Raised by the validator before any plan leaves the planner: a bug in a planner must never
-    reach a vehicle.
+    Raised by the validator before any plan leaves a planner: a bug in a planner must never
+    reach a vehicle. It is not an :class:`AgvtwinError`: from a planner it is a bug, which the
+    CLI reports with its traceback instead of as a user's mistake.
     """

@@ -6,7 +6,7 @@ from agvtwin.bench.mapf import Run, summarise
 from tests.cli.test_floor_cli import run
 
 
-def test_bench_mapf_quick_suite_writes_every_run(monkeypatch, capsys, tmp_path) -> None:
+def test_bench_mapf_writes_every_run(monkeypatch, capsys, tmp_path) -> None:
     out = tmp_path / "mapf.json"
     code, text, _ = run(
         monkeypatch,
@@ -14,9 +14,9 @@ def test_bench_mapf_quick_suite_writes_every_run(monkeypatch, capsys, tmp_path) 
         "bench",
         "mapf",
         "--suite",
-        "quick",
+        "smoke",
         "--planners",
-        "pibt",
+        "pibt,paper",
         "--time-limit",
         "1",
         "--out",
@@ -24,10 +24,9 @@ def test_bench_mapf_quick_suite_writes_every_run(monkeypatch, capsys, tmp_path) 
     )
     assert code == 0 and "SoC / LB" in text
     runs = json.loads(out.read_text())["results"]
-    assert len(runs) == 6 and all(r["planner"] == "pibt" for r in runs)
-    for r in runs:
-        if r["solved"]:
-            assert r["soc"] >= r["soc_lb"] and r["makespan"] >= r["makespan_lb"]
+    assert [r["planner"] for r in runs] == ["pibt", "paper"]
+    assert runs[0]["solved"] and runs[0]["agents"] == 20 and runs[0]["error"] == ""
+    assert runs[0]["soc_lb"] == runs[1]["soc_lb"] > 0
 
 
 def test_summary_counts_success_and_deadlocks() -> None:

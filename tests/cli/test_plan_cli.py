@@ -1,6 +1,7 @@
 """``agvtwin plan`` on the MovingAI benchmark: solution file, JSON header, errors."""
 
 import json
+import re
 
 import numpy as np
 
@@ -57,7 +58,8 @@ def test_summary_names_the_deadlock_of_the_paper_planner(monkeypatch, capsys) ->
     code, text, _ = run(
         monkeypatch, capsys, "plan", str(MAP), str(SCEN), "-N", "50", "--planner", "paper"
     )
-    assert code == 0 and "deadlock" in text and "AGVs" in text
+    assert code == 0 and re.search(r"│ result +│ deadlock", text)
+    assert "AGVs [" in text and "at zones [(" in text  # names the AGVs and the collision area
 
 
 def test_plan_errors_are_one_line(monkeypatch, capsys, tmp_path) -> None:

@@ -87,12 +87,32 @@ def test_paper_planner_deadlocks_behind_an_agv_resting_on_its_goal() -> None:
 
 
 def test_every_planner_is_deterministic_for_a_seed() -> None:
-    inst = instance(OPEN, [(0, 0), (0, 4), (2, 0), (2, 4)], [(2, 4), (2, 0), (0, 4), (0, 0)])
+    inst = instance(OPEN, [(0, 0), (0, 4), (2, 1)], [(2, 4), (2, 0), (0, 2)])
     for name in PLANNERS:
         a = plan(inst, PlanOptions(planner=name, time_limit=0.3, seed=3))
         b = plan(inst, PlanOptions(planner=name, time_limit=0.3, seed=3))
-        if name != "lacam":  # LaCAM* is anytime: how far it improves depends on the clock
+        assert a.solved, name
+        if name not in ("lacam", "lacam-star"):  # anytime: how far they get depends on the clock
             assert np.array_equal(a.plan, b.plan), name
+
+
+def test_lacam_does_not_depend_on_how_its_run_is_cut_into_chunks(monkeypatch) -> None:
+    import agvtwin.planning.lacam as lacam
+
+    layout = [".......", "..#.#..", ".......", "..#.#..", "......."]
+    free = [(a, b) for a in range(5) for b in range(7) if layout[a][b] == "."]
+    rng = np.random.default_rng(7)
+    inst = instance(
+        layout,
+        [free[k] for k in rng.permutation(len(free))[:12]],
+        [free[k] for k in rng.permutation(len(free))[:12]],
+    )
+    plans = []
+    for chunk in (1, 7, 1 << 20):
+        monkeypatch.setattr(lacam, "FIRST_CHUNK", chunk)
+        monkeypatch.setattr(lacam, "ADAPT_CHUNKS", False)
+        plans.append(plan(inst, PlanOptions(planner="lacam-first", time_limit=5.0, seed=1)).plan)
+    assert all(np.array_equal(plans[0], p) for p in plans[1:])
 
 
 def test_lower_bounds_and_costs() -> None:

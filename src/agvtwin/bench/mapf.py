@@ -12,6 +12,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from agvtwin.errors import PlanValidationError
 from agvtwin.floor.model import load_floor
 from agvtwin.planning import Instance, PlanOptions, plan
 from agvtwin.planning.scen import read_scen
@@ -52,7 +53,16 @@ def quick_suite() -> list[Case]:
     ]
 
 
-SUITES: dict[str, Callable[[], list[Case]]] = {"default": default_suite, "quick": quick_suite}
+def smoke_suite() -> list[Case]:
+    """One small instance: checks that the benchmark runs (used by the tests)."""
+    return [Case("random-32-32-20", "random-32-32-20-random-1", 20)]
+
+
+SUITES: dict[str, Callable[[], list[Case]]] = {
+    "default": default_suite,
+    "quick": quick_suite,
+    "smoke": smoke_suite,
+}
 
 
 @dataclass(frozen=True)
@@ -71,6 +81,7 @@ class Run:
     soc_lb: int
     makespan: int
     makespan_lb: int
+    error: str = ""
 
 
 def run_case(shared: Path, case: Case, planner: str, time_limit: float, seed: int) -> Run:
@@ -85,7 +96,24 @@ def run_case(shared: Path, case: Case, planner: str, time_limit: float, seed: in
         scen.starts[:n, 0] * m + scen.starts[:n, 1],
         scen.goals[:n, 0] * m + scen.goals[:n, 1],
     )
-    result = plan(instance, PlanOptions(planner=planner, time_limit=time_limit, seed=seed))
+    try:
+        result = plan(instance, PlanOptions(planner=planner, time_limit=time_limit, seed=seed))
+    except PlanValidationError as exc:  # a planner bug: record it loudly, go on with the suite
+        return Run(
+            planner,
+            case.map_name,
+            case.scen_name,
+            n,
+            False,
+            False,
+            float("nan"),
+            float("nan"),
+            0,
+            0,
+            0,
+            0,
+            error=str(exc),
+        )
     return Run(
         planner,
         case.map_name,

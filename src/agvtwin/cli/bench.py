@@ -105,7 +105,9 @@ def floor_bench(
 
 @app.command("mapf")
 def mapf_bench(
-    suite: Annotated[str, typer.Option(help="Suite: default (89 instances) or quick.")] = "default",
+    suite: Annotated[
+        str, typer.Option(help="Suite: default (89 instances), quick (6) or smoke (1).")
+    ] = "default",
     planners: Annotated[
         str, typer.Option(help=f"Comma-separated planners ({', '.join(PLANNERS)}).")
     ] = "lacam,paper",

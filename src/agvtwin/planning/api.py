@@ -7,6 +7,7 @@ and every plan it returns is validated before it leaves this module: a planner b
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -76,7 +77,7 @@ def _paper(p: Prepared, options: PlanOptions) -> Outcome:
         )
         for w in out.waits
     ]
-    info: dict[str, Any] = {"waits": len(waits), "wait_list": waits}
+    info: dict[str, Any] = {"waits": len(waits), "wait_list": waits, "timed_out": out.timed_out}
     if out.deadlock:
         info["deadlock_agents"] = list(out.deadlock_agents)
         info["collision_area"] = [int(z) for z in p.lattice.zones(np.array(out.collision_area))]
@@ -152,6 +153,12 @@ LACAM_SHARE = 0.2
 """Share of the time limit that ``lacam`` gives LaCAM* after the first plan, before LNS."""
 
 
+def _trimmed(zones: NDArray[np.int64]) -> NDArray[np.int64]:
+    """The plan without trailing steps in which nobody moves any more."""
+    moving = np.flatnonzero((zones != zones[-1]).any(axis=1))
+    return zones[: int(moving.max(initial=-1)) + 2]
+
+
 _compiled = False
 
 
@@ -183,8 +190,10 @@ def plan(instance: Instance, options: PlanOptions = PlanOptions()) -> PlanResult
         raise ParameterError(
             f"unknown planner {options.planner!r}; choose one of {', '.join(PLANNERS)}"
         )
-    if not options.time_limit > 0:
-        raise ParameterError(f"time limit must be > 0 seconds, got {options.time_limit}")
+    if not (math.isfinite(options.time_limit) and options.time_limit > 0):
+        raise ParameterError(
+            f"time limit must be a finite number of seconds > 0, got {options.time_limit}"
+        )
     _compile_kernels()
     t0 = time.perf_counter()
     prepared = prepare(instance)
@@ -192,7 +201,7 @@ def plan(instance: Instance, options: PlanOptions = PlanOptions()) -> PlanResult
     comp_time = time.perf_counter() - t0
     n = instance.n_agents
     if out.solved and out.configs is not None:
-        zones = prepared.lattice.zones(out.configs).astype(np.int64)
+        zones = _trimmed(prepared.lattice.zones(out.configs).astype(np.int64))
         validate_plan(instance, zones)
     else:
         zones = np.empty((0, n), dtype=np.int64)

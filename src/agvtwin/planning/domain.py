@@ -37,6 +37,12 @@ class Instance:
     goals: Config
 
     def __post_init__(self) -> None:
+        for name, given in (("starts", self.starts), ("goals", self.goals)):
+            array = np.asarray(given)
+            if array.size and not np.issubdtype(array.dtype, np.integer):
+                raise PlanError(f"{name} must be zone indices (integers), not {array.dtype}")
+            if array.ndim != 1:
+                raise PlanError(f"{name} must be a flat list of zone indices, one per AGV")
         starts = np.asarray(self.starts, dtype=np.int64)
         goals = np.asarray(self.goals, dtype=np.int64)
         object.__setattr__(self, "starts", starts)

@@ -27,7 +27,9 @@ from numpy.typing import NDArray
 from agvtwin.planning.pibt import NIL, pibt_step
 
 # kernel status codes
-RUNNING, FOUND, EXHAUSTED, FULL, GROW_L, GROW_E, GROW_T = 0, 1, 2, 3, 4, 5, 6
+RUNNING, FOUND, EXHAUSTED, FULL, GROW_L, GROW_E, GROW_T, GROW_O = 0, 1, 2, 3, 4, 5, 6, 7
+FIRST_CHUNK = 64  # iterations of the first call of the kernel; later calls adapt to ~20 ms
+ADAPT_CHUNKS = True
 RESTART_RATE = 0.001  # LaCAM3: re-insert the start node instead of a revisited one
 MEMORY_BUDGET = 1.5 * 2**30  # bytes for the node arrays
 
@@ -180,7 +182,8 @@ def search(
 
     counters: [nodes, lnodes, edges, open size, goal node, iterations, table entries, rng state]
     """
-    np.random.seed(seed + counters[5])
+    if counters[5] == 0:  # numba's generator keeps its state between calls: seed once, so that
+        np.random.seed(seed)  # the result does not depend on how the run was cut into chunks
     n = goals.size
     v_count = nbr.shape[0]
     cap_h = C.shape[0]
@@ -196,6 +199,8 @@ def search(
             return GROW_E
         if 2 * (counters[6] + 1) > ht_key.size:
             return GROW_T
+        if counters[3] + counters[0] + 2 > open_stack.size:  # room for a rewrite's pushes
+            return GROW_O
         counters[5] += 1
         goal = counters[4]
         H = open_stack[n_open - 1]
@@ -418,7 +423,7 @@ def plan_lacam(
     t0 = time.perf_counter()
     n = int(starts.size)
     v_count = int(nbr.shape[0])
-    cap_h = int(max(1024, min(2_000_000, MEMORY_BUDGET // max(1, n * 12))))
+    cap_h = int(max(1024, min(1_000_000, MEMORY_BUDGET // max(1, n * 12))))
     C = np.empty((cap_h, n), dtype=np.int32)
     prio = np.empty((cap_h, n), dtype=np.float32)
     order = np.empty((cap_h, n), dtype=np.int32)
@@ -437,7 +442,7 @@ def plan_lacam(
     ]
     ht_key = np.zeros(cap_t, dtype=np.uint64)
     ht_val = np.full(cap_t, NIL, dtype=np.int32)
-    open_stack = np.empty(2 * cap_h, dtype=np.int32)
+    open_stack = np.empty(1 << 14, dtype=np.int32)
     queue = np.empty(cap_h, dtype=np.int32)
     in_queue = np.zeros(cap_h, dtype=np.uint8)
     counters = np.zeros(8, dtype=np.int64)
@@ -474,7 +479,7 @@ def plan_lacam(
     ht_val[slot] = 0
     deadline = t0 + time_limit
     time_to_first = float("nan")
-    chunk = 64
+    chunk = FIRST_CHUNK
     status = RUNNING
     while True:
         t_chunk = time.perf_counter()
@@ -526,15 +531,17 @@ def plan_lacam(
             new_val = np.full(ht_key.size * 2, NIL, dtype=np.int32)
             rehash(ht_key, ht_val, new_key, new_val)
             ht_key, ht_val = new_key, new_val
+        elif status == GROW_O:
+            open_stack = np.concatenate([open_stack, np.empty_like(open_stack)])
         elif status in (EXHAUSTED, FULL):
             break
         if now >= deadline:
             break
         # aim at about 20 ms a chunk, so that the deadline is kept
         spent = now - t_chunk
-        if status == RUNNING and spent < 0.01:
+        if ADAPT_CHUNKS and status == RUNNING and spent < 0.01:
             chunk = min(chunk * 2, 1 << 20)
-        elif spent > 0.04:
+        elif ADAPT_CHUNKS and spent > 0.04:
             chunk = max(8, chunk // 2)
     goal = int(counters[4])
     comp_time = time.perf_counter() - t0

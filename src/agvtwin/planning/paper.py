@@ -22,8 +22,11 @@ from numba import njit
 from numpy.typing import NDArray
 
 MAX_MEETINGS = 4
-"""A pair of AGVs whose paths still meet after this many waits is deadlocked (head-on in a
-one-lane aisle: each wait only moves the conflict along)."""
+"""A pair of AGVs that still meet after this many waits, in changing roles or places, is
+deadlocked (head-on in a one-lane aisle: each wait only moves the conflict along)."""
+
+MAX_CELLS = 50_000_000
+"""Most entries (steps x AGVs) the waiting strategy may grow its timed paths to."""
 
 
 @dataclass(frozen=True)
@@ -56,6 +59,7 @@ class PaperOutcome:
     waits: list[Wait]
     deadlock_agents: tuple[int, ...] = ()
     collision_area: tuple[int, ...] = ()
+    timed_out: bool = False
 
 
 @njit(cache=True)
@@ -124,28 +128,34 @@ def plan_paper(
     t0 = time.perf_counter()
     paths = shortest_walks(nbr, dist, starts.astype(np.int32), goals.astype(np.int32))
     n = starts.size
-    # Waiting is bounded: no AGV can usefully wait longer than everyone else's journeys.
-    horizon = int(paths.shape[0] + paths.shape[0] * max(n, 1))
+    # Waiting is bounded: no AGV can usefully wait longer than everyone else's journeys, and
+    # the table of timed paths is kept below MAX_CELLS entries.
+    horizon = int(min(paths.shape[0] * (max(n, 1) + 1), MAX_CELLS // max(n, 1)))
     waits: list[Wait] = []
     meetings: dict[tuple[int, int], int] = {}
+    last_roles: dict[tuple[int, int], tuple[int, tuple[int, ...]]] = {}
     scan = 0
     while True:
         found = _first_conflict(paths, scan)
         if found is None:
-            return PaperOutcome(paths, True, False, waits)
+            end = int(np.flatnonzero((paths != paths[-1]).any(axis=1)).max(initial=-1)) + 1
+            return PaperOutcome(paths[: end + 1], True, False, waits)
+        if time.perf_counter() - t0 > time_limit:
+            return PaperOutcome(paths, False, False, waits, timed_out=True)
         t, a, b, kind = found
         area = (int(paths[t, a]),) if kind == "vertex" else (int(paths[t, a]), int(paths[t, b]))
         first, later = _who_goes_first(paths, a, b, t, area)
         arrival_later = _arrival(paths, later, t, area)
         leave_first = _leaving(paths, first, t, area)
         pair = (min(a, b), max(a, b))
-        meetings[pair] = meetings.get(pair, 0) + 1
+        if last_roles.get(pair) != (first, area):  # same roles and area: a wait is extended
+            meetings[pair] = meetings.get(pair, 0) + 1
+        last_roles[pair] = (first, area)
         stuck = (
             leave_first is None  # the first AGV rests in the collision area for good
             or arrival_later == 0  # the later AGV starts inside it: no zone to wait in
             or meetings[pair] > MAX_MEETINGS  # waiting only moves their conflict along
             or paths.shape[0] + (leave_first or 0) > horizon
-            or time.perf_counter() - t0 > time_limit
         )
         if stuck:
             return PaperOutcome(paths, False, True, waits, (first, later), area)
@@ -160,9 +170,12 @@ def plan_paper(
 def _who_goes_first(
     paths: NDArray[np.int32], a: int, b: int, t: int, area: tuple[int, ...]
 ) -> tuple[int, int]:
-    """(first, later): the AGV that reaches the collision area first goes first; ties by id."""
+    """(first, later): the AGV that reaches the collision area first goes first. On a tie, one
+    that will leave the area goes before one that rests there for good, then the lower id."""
     ta, tb = _arrival(paths, a, t, area), _arrival(paths, b, t, area)
-    return (a, b) if (ta, a) <= (tb, b) else (b, a)
+    stays_a = _leaving(paths, a, t, area) is None
+    stays_b = _leaving(paths, b, t, area) is None
+    return (a, b) if (ta, stays_a, a) <= (tb, stays_b, b) else (b, a)
 
 
 def _arrival(paths: NDArray[np.int32], agent: int, t: int, area: tuple[int, ...]) -> int:

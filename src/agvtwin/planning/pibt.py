@@ -447,7 +447,9 @@ def plan_pibt(
 ) -> tuple[NDArray[np.int32], bool]:
     """Run PIBT; return (configurations over time, solved)."""
     del time_limit  # one run is fast; its step bound is what ends a livelock
-    steps = max_steps if max_steps is not None else max(1000, 4 * nbr.shape[0])
+    # PIBT either arrives within a few times the longest distance or livelocks for good.
+    longest = int(dist[np.arange(starts.size), starts].max(initial=0))
+    steps = max_steps if max_steps is not None else 1000 + 4 * longest
     configs = _pibt_run(
         nbr, dist, starts.astype(np.int32), goals.astype(np.int32), steps, seed, True
     )

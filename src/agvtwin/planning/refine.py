@@ -85,9 +85,12 @@ def plan_prioritized(
             table.occ[0, starts[i]] = i
         ok = True
         for i in order:
+            if time.perf_counter() > deadline:
+                ok = False
+                break
             table.occ[0, starts[i]] = NIL
             found = table.replan(int(i), int(starts[i]))
-            if found is None or time.perf_counter() > deadline:
+            if found is None:
                 ok = False
                 break
             table.place(int(i), *found)
@@ -184,4 +187,5 @@ def _neighbourhood(table: PathTable, rng: np.random.Generator, size: int) -> NDA
                     chosen.add(k)
     while len(chosen) < size:
         chosen.add(int(rng.integers(table.goals.size)))
-    return np.array(sorted(chosen)[:size], dtype=np.int64)
+    others = sorted(chosen - {first})[: size - 1]  # the most delayed AGV always stays in
+    return np.array(sorted([first, *others]), dtype=np.int64)

@@ -24,6 +24,9 @@ def validate_plan(instance: Instance, plan: Plan) -> None:
         PlanValidationError: naming the first broken rule, the step and the AGVs.
     """
     plan = np.asarray(plan)
+    if not np.issubdtype(plan.dtype, np.integer):
+        raise PlanValidationError(f"a plan holds zone indices (integers), not {plan.dtype}")
+    plan = plan.astype(np.int64)
     n_agents = instance.n_agents
     if plan.ndim != 2 or plan.shape[1] != n_agents or plan.shape[0] < 1:
         raise PlanValidationError(f"a plan for {n_agents} AGVs must have shape (T+1, {n_agents})")
