@@ -10,6 +10,7 @@ from tests.planning.conftest import floor, instance
 
 OPEN = [".....", ".....", "....."]
 LOOP = [".....", ".###.", "....."]  # a top aisle and a longer way round below
+BAY_BELOW = [".....", "##.##"]  # a one-lane aisle with a bay under its middle
 
 
 def test_paper_plan_ends_when_the_last_agv_arrives() -> None:
@@ -37,10 +38,20 @@ def test_paper_tie_does_not_depend_on_agv_numbering() -> None:
     assert ra.solved and rb.solved
 
 
-def test_paper_deadlocks_behind_an_agv_resting_on_its_goal_where_lacam_goes_round() -> None:
-    # AGV 0 stops on the top aisle; AGV 1's shortest path runs through it. Waiting cannot
-    # help (AGV 0 never leaves), so the paper's method deadlocks; the floor has a way round.
+def test_paper_recalculates_a_path_around_an_agv_parked_on_its_goal() -> None:
+    # AGV 0 stops on the top aisle; AGV 1's shortest path runs through it. Waiting cannot help,
+    # so AGV 1, on reaching its waiting zone (0, 1), recalculates its path around the parked
+    # AGV: back and the long way round the bottom aisle.
     inst = instance(LOOP, [(0, 1), (0, 0)], [(0, 2), (0, 4)])
+    paper = plan(inst, PlanOptions(planner="paper"))
+    assert paper.solved and paper.info["replans"] == 1
+    assert paper.sum_of_costs == 1 + 10  # AGV 0 arrives at step 1, AGV 1 at step 10
+
+
+def test_paper_deadlocks_where_only_stepping_aside_helps_and_lacam_does_not() -> None:
+    # AGV 0 parks on the junction of a one-lane aisle; AGV 1 must pass it. There is no way
+    # round, so the paper's method deadlocks; LaCAM lets AGV 0 step into the bay and back.
+    inst = instance(BAY_BELOW, [(0, 1), (0, 0)], [(0, 2), (0, 4)])
     paper = plan(inst, PlanOptions(planner="paper"))
     assert paper.deadlock and not paper.solved
     assert paper.info["collision_area"] == [inst.graph.index(0, 2)]

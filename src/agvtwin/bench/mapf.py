@@ -53,6 +53,21 @@ def quick_suite() -> list[Case]:
     ]
 
 
+def light_suite() -> list[Case]:
+    """Light traffic (5 to 50 AGVs), where the paper says its planner works."""
+    sizes = (5, 10, 20, 50)
+    cases = [
+        Case("random-32-32-20", f"random-32-32-20-random-{s}", n) for s in (1, 2) for n in sizes
+    ]
+    cases += [
+        Case("warehouse-10-20-10-2-1", f"warehouse-10-20-10-2-1-random-{s}", n)
+        for n in sizes
+        for s in range(1, 11)
+    ]
+    cases += [Case("den520d", "den520d-random-1", n) for n in sizes]
+    return cases
+
+
 def smoke_suite() -> list[Case]:
     """One small instance: checks that the benchmark runs (used by the tests)."""
     return [Case("random-32-32-20", "random-32-32-20-random-1", 20)]
@@ -61,6 +76,7 @@ def smoke_suite() -> list[Case]:
 SUITES: dict[str, Callable[[], list[Case]]] = {
     "default": default_suite,
     "quick": quick_suite,
+    "light": light_suite,
     "smoke": smoke_suite,
 }
 

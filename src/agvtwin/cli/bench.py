@@ -106,7 +106,7 @@ def floor_bench(
 @app.command("mapf")
 def mapf_bench(
     suite: Annotated[
-        str, typer.Option(help="Suite: default (89 instances), quick (6) or smoke (1).")
+        str, typer.Option(help="Suite: default (89 instances), light (52), quick (6), smoke (1).")
     ] = "default",
     planners: Annotated[
         str, typer.Option(help=f"Comma-separated planners ({', '.join(PLANNERS)}).")

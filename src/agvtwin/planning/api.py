@@ -77,7 +77,12 @@ def _paper(p: Prepared, options: PlanOptions) -> Outcome:
         )
         for w in out.waits
     ]
-    info: dict[str, Any] = {"waits": len(waits), "wait_list": waits, "timed_out": out.timed_out}
+    info: dict[str, Any] = {
+        "waits": len(waits),
+        "wait_list": waits,
+        "replans": out.replans,
+        "timed_out": out.timed_out,
+    }
     if out.deadlock:
         info["deadlock_agents"] = list(out.deadlock_agents)
         info["collision_area"] = [int(z) for z in p.lattice.zones(np.array(out.collision_area))]

@@ -25,6 +25,12 @@ MAX_MEETINGS = 4
 """A pair of AGVs that still meet after this many waits, in changing roles or places, is
 deadlocked (head-on in a one-lane aisle: each wait only moves the conflict along)."""
 
+REROUTE_LOOKAHEAD = 8
+"""Steps of the first AGV's path that the later AGV treats as obstacles when it recalculates."""
+
+MAX_REPLANS = 8
+"""How often one AGV may recalculate its path around parked AGVs before it counts as stuck."""
+
 MAX_CELLS = 50_000_000
 """Most entries (steps x AGVs) the waiting strategy may grow its timed paths to."""
 
@@ -60,6 +66,7 @@ class PaperOutcome:
     deadlock_agents: tuple[int, ...] = ()
     collision_area: tuple[int, ...] = ()
     timed_out: bool = False
+    replans: int = 0
 
 
 @njit(cache=True)
@@ -134,14 +141,17 @@ def plan_paper(
     waits: list[Wait] = []
     meetings: dict[tuple[int, int], int] = {}
     last_roles: dict[tuple[int, int], tuple[int, tuple[int, ...]]] = {}
+    replans = np.zeros(n, dtype=np.int64)
     scan = 0
     while True:
         found = _first_conflict(paths, scan)
         if found is None:
             end = int(np.flatnonzero((paths != paths[-1]).any(axis=1)).max(initial=-1)) + 1
-            return PaperOutcome(paths[: end + 1], True, False, waits)
+            return PaperOutcome(paths[: end + 1], True, False, waits, replans=int(replans.sum()))
         if time.perf_counter() - t0 > time_limit:
-            return PaperOutcome(paths, False, False, waits, timed_out=True)
+            return PaperOutcome(
+                paths, False, False, waits, timed_out=True, replans=int(replans.sum())
+            )
         t, a, b, kind = found
         area = (int(paths[t, a]),) if kind == "vertex" else (int(paths[t, a]), int(paths[t, b]))
         first, later = _who_goes_first(paths, a, b, t, area)
@@ -151,14 +161,31 @@ def plan_paper(
         if last_roles.get(pair) != (first, area):  # same roles and area: a wait is extended
             meetings[pair] = meetings.get(pair, 0) + 1
         last_roles[pair] = (first, area)
+        hopeless = leave_first is None or meetings[pair] > MAX_MEETINGS
+        if hopeless and arrival_later > 0 and replans[later] < MAX_REPLANS:
+            # Waiting cannot help: the first AGV rests in the collision area for good, or they
+            # meet head-on. The paper recalculates shortest paths as the floor changes (the
+            # AGVs are its dynamic obstacles), so the later AGV recalculates its path around
+            # the parked AGVs and the first AGV's next zones.
+            at = arrival_later - 1
+            ahead = paths[at : at + REROUTE_LOOKAHEAD, first]
+            rerouted = _reroute(nbr, paths, goals, later, at, ahead)
+            if rerouted is not None:
+                paths = rerouted
+                replans[later] += 1
+                meetings[pair] = 0
+                scan = max(0, at)
+                continue
         stuck = (
-            leave_first is None  # the first AGV rests in the collision area for good
+            leave_first is None  # the first AGV rests in the collision area, no way round
             or arrival_later == 0  # the later AGV starts inside it: no zone to wait in
             or meetings[pair] > MAX_MEETINGS  # waiting only moves their conflict along
             or paths.shape[0] + (leave_first or 0) > horizon
         )
         if stuck:
-            return PaperOutcome(paths, False, True, waits, (first, later), area)
+            return PaperOutcome(
+                paths, False, True, waits, (first, later), area, replans=int(replans.sum())
+            )
         assert leave_first is not None
         zone = int(paths[arrival_later - 1, later])
         delay = max(1, leave_first - arrival_later)
@@ -200,4 +227,65 @@ def _insert_wait(paths: NDArray[np.int32], agent: int, at: int, delay: int) -> N
     out = np.concatenate([paths, np.repeat(paths[-1:], delay, axis=0)])
     out[at + 1 + delay :, agent] = paths[at + 1 :, agent]
     out[at + 1 : at + 1 + delay, agent] = paths[at, agent]
+    return out
+
+
+@njit(cache=True)
+def _bfs_avoiding(
+    nbr: NDArray[np.int32], source: int, blocked: NDArray[np.bool_]
+) -> NDArray[np.int32]:
+    """Hop distances to ``source`` on the floor without the ``blocked`` vertices."""
+    v_count = nbr.shape[0]
+    far = np.int32(2**30)
+    dist = np.full(v_count, far, dtype=np.int32)
+    queue = np.empty(v_count, dtype=np.int32)
+    dist[source] = 0
+    queue[0] = source
+    head, tail = 0, 1
+    while head < tail:
+        v = queue[head]
+        head += 1
+        for k in range(4):
+            u = nbr[v, k]
+            if u >= 0 and not blocked[u] and dist[u] == far:
+                dist[u] = dist[v] + 1
+                queue[tail] = u
+                tail += 1
+    return dist
+
+
+def _reroute(
+    nbr: NDArray[np.int32],
+    paths: NDArray[np.int32],
+    goals: NDArray[np.int32],
+    agent: int,
+    at: int,
+    avoid: NDArray[np.int32],
+) -> NDArray[np.int32] | None:
+    """The paths with ``agent``'s path from step ``at`` recalculated (Dijkstra on H) around
+    every AGV parked on its goal by then and the zones ``avoid``; None when there is none."""
+    parked = np.flatnonzero((paths[at:] == goals).all(axis=0))
+    blocked = np.zeros(nbr.shape[0], dtype=np.bool_)
+    blocked[paths[at, parked]] = True
+    blocked[avoid] = True
+    here, goal = int(paths[at, agent]), int(goals[agent])
+    blocked[here] = False
+    if blocked[goal]:
+        return None
+    dist = _bfs_avoiding(nbr, goal, blocked)
+    if dist[here] >= 2**30:
+        return None
+    walk = [here]
+    while walk[-1] != goal:
+        v = walk[-1]
+        walk.append(next(int(u) for u in nbr[v] if u >= 0 and dist[u] == dist[v] - 1))
+    length = at + len(walk)
+    out = (
+        paths
+        if length <= paths.shape[0]
+        else np.concatenate([paths, np.repeat(paths[-1:], length - paths.shape[0], axis=0)])
+    )
+    out = out.copy()
+    out[at : at + len(walk), agent] = walk
+    out[at + len(walk) :, agent] = goal
     return out
