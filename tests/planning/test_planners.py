@@ -178,3 +178,20 @@ def test_lacam_with_lns_reaches_a_plan_on_a_dense_floor() -> None:
     result = plan(inst, PlanOptions(planner="lacam", time_limit=1.0))
     assert result.solved  # validated inside plan()
     assert result.sum_of_costs >= result.info["soc_lb"]
+
+
+@pytest.mark.parametrize("name", list(PLANNERS))
+def test_every_planner_finds_the_optimum_of_a_light_crossing(name) -> None:
+    # Two AGVs reach (1, 2) at step 1: one must wait or go round once; the optimum is 6.
+    inst = instance(OPEN, [(1, 1), (0, 2)], [(1, 4), (2, 2)])
+    assert optimal_sum_of_loss(inst) == 6
+    result = plan(inst, PlanOptions(planner=name, time_limit=1.0))
+    assert result.solved and result.sum_of_costs == 6
+
+
+@pytest.mark.parametrize("name", ["pibt", "prioritized", "lacam-first"])
+def test_incomplete_or_first_plans_are_never_below_the_optimum(name) -> None:
+    inst = instance(["...", ".#.", "..."], [(0, 0), (2, 2)], [(2, 2), (0, 0)])
+    best = optimal_sum_of_loss(inst)
+    result = plan(inst, PlanOptions(planner=name, time_limit=1.0))
+    assert best is not None and result.solved and result.sum_of_costs >= best

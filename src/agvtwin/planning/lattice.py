@@ -67,8 +67,11 @@ def lattice_of(graph: FloorGraph) -> Lattice:
 
 
 @njit(cache=True)
-def bfs_distances(nbr: NDArray[np.int32], source: int) -> NDArray[np.int32]:
-    """Hop distance from every vertex to ``source`` (UNREACHABLE where there is no path)."""
+def bfs_avoiding(
+    nbr: NDArray[np.int32], source: int, blocked: NDArray[np.bool_]
+) -> NDArray[np.int32]:
+    """Hop distance from every vertex to ``source`` without passing ``blocked`` vertices
+    (UNREACHABLE where there is no path): Dijkstra on H's unit weights."""
     v_count = nbr.shape[0]
     dist = np.full(v_count, UNREACHABLE, dtype=np.int32)
     queue = np.empty(v_count, dtype=np.int32)
@@ -80,11 +83,16 @@ def bfs_distances(nbr: NDArray[np.int32], source: int) -> NDArray[np.int32]:
         head += 1
         for k in range(4):
             u = nbr[v, k]
-            if u >= 0 and dist[u] == UNREACHABLE:
+            if u >= 0 and not blocked[u] and dist[u] == UNREACHABLE:
                 dist[u] = dist[v] + 1
                 queue[tail] = u
                 tail += 1
     return dist
+
+
+def bfs_distances(nbr: NDArray[np.int32], source: int) -> NDArray[np.int32]:
+    """Hop distance from every vertex to ``source`` (UNREACHABLE where there is no path)."""
+    return bfs_avoiding(nbr, source, np.zeros(nbr.shape[0], dtype=np.bool_))
 
 
 def distance_table(lattice: Lattice, goals: NDArray[np.int32]) -> NDArray[np.int32]:

@@ -21,6 +21,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from agvtwin.planning.lattice import UNREACHABLE, bfs_avoiding
+
 MAX_MEETINGS = 4
 """A pair of AGVs that still meet after this many waits, in changing roles or places, is
 deadlocked (head-on in a one-lane aisle: each wait only moves the conflict along)."""
@@ -230,30 +232,6 @@ def _insert_wait(paths: NDArray[np.int32], agent: int, at: int, delay: int) -> N
     return out
 
 
-@njit(cache=True)
-def _bfs_avoiding(
-    nbr: NDArray[np.int32], source: int, blocked: NDArray[np.bool_]
-) -> NDArray[np.int32]:
-    """Hop distances to ``source`` on the floor without the ``blocked`` vertices."""
-    v_count = nbr.shape[0]
-    far = np.int32(2**30)
-    dist = np.full(v_count, far, dtype=np.int32)
-    queue = np.empty(v_count, dtype=np.int32)
-    dist[source] = 0
-    queue[0] = source
-    head, tail = 0, 1
-    while head < tail:
-        v = queue[head]
-        head += 1
-        for k in range(4):
-            u = nbr[v, k]
-            if u >= 0 and not blocked[u] and dist[u] == far:
-                dist[u] = dist[v] + 1
-                queue[tail] = u
-                tail += 1
-    return dist
-
-
 def _reroute(
     nbr: NDArray[np.int32],
     paths: NDArray[np.int32],
@@ -272,8 +250,8 @@ def _reroute(
     blocked[here] = False
     if blocked[goal]:
         return None
-    dist = _bfs_avoiding(nbr, goal, blocked)
-    if dist[here] >= 2**30:
+    dist = bfs_avoiding(nbr, goal, blocked)
+    if dist[here] >= UNREACHABLE:
         return None
     walk = [here]
     while walk[-1] != goal:
