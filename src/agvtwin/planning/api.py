@@ -202,7 +202,10 @@ def plan(instance: Instance, options: PlanOptions = PlanOptions()) -> PlanResult
     _compile_kernels()
     t0 = time.perf_counter()
     prepared = prepare(instance)
-    out = planner(prepared, options)
+    t_planner = time.perf_counter()
+    # the time limit covers the whole call, distance tables included
+    remaining = max(1e-3, options.time_limit - (t_planner - t0))
+    out = planner(prepared, replace(options, time_limit=remaining))
     comp_time = time.perf_counter() - t0
     n = instance.n_agents
     if out.solved and out.configs is not None:
@@ -210,7 +213,8 @@ def plan(instance: Instance, options: PlanOptions = PlanOptions()) -> PlanResult
         validate_plan(instance, zones)
     else:
         zones = np.empty((0, n), dtype=np.int64)
-    first = out.time_to_first if out.time_to_first is not None else comp_time
+    # time to the first plan counts from the call, distance tables included
+    first = comp_time if out.time_to_first is None else t_planner - t0 + out.time_to_first
     info = dict(out.info)
     lengths = prepared.dist[np.arange(n), prepared.starts].astype(np.int64)
     info["soc_lb"] = int(lengths.sum())
