@@ -1,0 +1,125 @@
+"""League of Robot Runners 2024 instances: a map, the AGVs' start locations and a task list.
+
+An instance JSON names ``mapFile``, ``agentFile``, ``teamSize``, ``taskFile`` and
+``numTasksReveal`` (paths relative to the JSON). Locations are ``row * width + col``, which is
+exactly the zone index of the map's zone grid. ``.agents`` and ``.tasks`` files start with an
+optional ``#`` comment line and a count; a task is a comma-separated list of errand locations,
+visited in order. ``simulation_time.json`` beside the domain folders gives the steps to simulate.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from agvtwin.errors import PlanError
+from agvtwin.floor.graph import FloorGraph
+from agvtwin.floor.model import load_floor
+
+DEFAULT_STEPS = 1000
+
+
+@dataclass(frozen=True, eq=False)
+class LorrInstance:
+    """A lifelong instance.
+
+    Attributes:
+        name: the instance file's stem (``RANDOM-01``).
+        graph: the floor (one zone per map cell).
+        starts: ``(teamSize,)`` start locations; every AGV starts facing east.
+        task_offsets: ``(T + 1,)`` where each task's errands begin in ``errands``.
+        errands: all errand locations, task after task.
+        reveal: ``numTasksReveal``; ``int(reveal * teamSize)`` unfinished tasks are revealed.
+        steps: steps to simulate (from ``simulation_time.json``, else 1000).
+    """
+
+    name: str
+    graph: FloorGraph
+    starts: NDArray[np.int64]
+    task_offsets: NDArray[np.int64]
+    errands: NDArray[np.int64]
+    reveal: float
+    steps: int
+
+    @property
+    def team_size(self) -> int:
+        """Number of AGVs."""
+        return int(self.starts.size)
+
+    @property
+    def n_tasks(self) -> int:
+        """Number of tasks in the file."""
+        return int(self.task_offsets.size - 1)
+
+    def task(self, k: int) -> NDArray[np.int64]:
+        """The errand locations of task k, in order."""
+        return self.errands[self.task_offsets[k] : self.task_offsets[k + 1]]
+
+    @property
+    def revealed_target(self) -> int:
+        """How many revealed, unfinished tasks the simulation keeps."""
+        return int(self.reveal * self.team_size)
+
+
+def _numbers_file(path: Path) -> list[str]:
+    """The non-comment lines of an .agents or .tasks file after its count, checked."""
+    if not path.is_file():
+        raise PlanError(f"{path}: no such file")
+    lines = [ln.strip() for ln in path.read_text().splitlines()]
+    lines = [ln for ln in lines if ln and not ln.startswith("#")]
+    try:
+        count = int(lines[0])
+    except (IndexError, ValueError):
+        raise PlanError(f"{path}: the first line must be the number of entries") from None
+    if len(lines) - 1 < count:
+        raise PlanError(f"{path}: says {count} entries but holds {len(lines) - 1}")
+    return lines[1 : count + 1]
+
+
+def read_lorr(path: Path, steps: int | None = None) -> LorrInstance:
+    """Read a LoRR 2024 instance JSON and the files it names.
+
+    Raises:
+        PlanError: for a missing or malformed file, or a location off the free floor.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise PlanError(f"{path}: no such file")
+    try:
+        spec = json.loads(path.read_text())
+        map_file, agent_file = spec["mapFile"], spec["agentFile"]
+        task_file, team = spec["taskFile"], int(spec["teamSize"])
+        reveal = float(spec.get("numTasksReveal", 1.5))
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+        raise PlanError(
+            f"{path}: not a LoRR instance ({exc}); it needs mapFile, agentFile, "
+            "teamSize and taskFile"
+        ) from None
+    graph = load_floor(path.parent / map_file).graph
+    starts = np.array([int(v) for v in _numbers_file(path.parent / agent_file)], dtype=np.int64)
+    if starts.size < team:
+        raise PlanError(f"{path}: teamSize {team} but {agent_file} has {starts.size} agents")
+    starts = starts[:team]
+    tasks = [[int(v) for v in line.split(",")] for line in _numbers_file(path.parent / task_file)]
+    lengths = np.array([len(t) for t in tasks], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
+    errands = np.fromiter((v for t in tasks for v in t), dtype=np.int64, count=int(offsets[-1]))
+    free = graph.free.ravel()
+    for name, locations in (("start", starts), ("errand", errands)):
+        bad = (locations < 0) | (locations >= free.size)
+        bad[~bad] = ~free[locations[~bad]]
+        if bad.any():
+            raise PlanError(
+                f"{path}: {name} location {int(locations[bad.argmax()])} is not a "
+                "free cell of the map"
+            )
+    if steps is None:
+        table = path.parent.parent / "simulation_time.json"
+        steps = DEFAULT_STEPS
+        if table.is_file():
+            steps = int(json.loads(table.read_text()).get(path.stem, DEFAULT_STEPS))
+    return LorrInstance(path.stem, graph, starts, offsets, errands, reveal, steps)
