@@ -10,7 +10,7 @@ import sys
 
 import typer
 
-from agvtwin.cli import bench, floor, plan
+from agvtwin.cli import bench, floor, lorr, plan
 from agvtwin.errors import AgvtwinError
 
 app = typer.Typer(
@@ -23,6 +23,7 @@ app = typer.Typer(
 )
 app.command(name="floor")(floor.floor_command)
 app.command(name="plan")(plan.plan_command)
+app.command(name="lorr")(lorr.lorr_command)
 app.add_typer(bench.app, name="bench")
 
 

@@ -1,0 +1,95 @@
+"""``agvtwin lorr``: run a League of Robot Runners 2024 instance and write the result JSON."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+
+from agvtwin.cli.output import console as make_console
+from agvtwin.errors import ParameterError
+from agvtwin.planning.lorr import read_lorr
+from agvtwin.planning.lorr_replay import replay
+from agvtwin.planning.lorr_run import run_lorr
+
+
+def lorr_command(
+    instance_path: Annotated[
+        Path,
+        typer.Argument(metavar="INSTANCE", help="A LoRR 2024 instance JSON (e.g. RANDOM-01.json)."),
+    ],
+    steps: Annotated[
+        int | None,
+        typer.Option(
+            help="Steps to simulate (default: simulation_time.json beside the domain, else 1000).",
+            show_default=False,
+        ),
+    ] = None,
+    step_time: Annotated[
+        float,
+        typer.Option(
+            help="Seconds the planner may take per step; a late step makes every AGV wait."
+        ),
+    ] = 1.0,
+    seed: Annotated[int, typer.Option(help="Seed of the planner.")] = 0,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out",
+            "-o",
+            help="Write the result JSON (actualPaths, schedule, ...).",
+            show_default=False,
+        ),
+    ] = None,
+) -> None:
+    """Simulate lifelong planning with turning on a LoRR instance; the result is replayed."""
+    if steps is not None and steps < 1:
+        raise ParameterError(f"--steps must be at least 1, got {steps}")
+    if not step_time > 0:
+        raise ParameterError(f"--step-time must be > 0 seconds, got {step_time}")
+    instance = read_lorr(instance_path, steps=steps)
+    console = make_console()
+    with Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TextColumn("{task.fields[done]}"),
+        TimeRemainingColumn(),
+        console=console,
+        transient=True,
+    ) as bar:
+        task = bar.add_task(
+            f"{instance.name}, {instance.team_size} AGVs", total=instance.steps, done=""
+        )
+        result = run_lorr(
+            instance,
+            step_time=step_time,
+            seed=seed,
+            progress=lambda s, f: bar.update(task, completed=s, done=f"{f} tasks"),
+        )
+    checked = replay(instance, result)  # the independent validator: raises on any violation
+    if out is not None:
+        out.write_text(json.dumps(result) + "\n")
+    times = np.array(result["plannerTimes"]) if result["plannerTimes"] else np.zeros(1)
+    table = Table(
+        title=f"{instance.name}: {instance.team_size} AGVs, {instance.steps} steps",
+        show_header=False,
+        title_justify="left",
+    )
+    table.add_column(style="bold")
+    table.add_column()
+    table.add_row("tasks finished", f"{checked.num_finished} (replayed and checked)")
+    table.add_row("throughput", f"{checked.num_finished / instance.steps:.3f} tasks per step")
+    table.add_row(
+        "planning per step",
+        f"median {1000 * np.median(times):.1f} ms, "
+        f"p99 {1000 * np.percentile(times, 99):.1f} ms, max {1000 * times.max():.1f} ms",
+    )
+    table.add_row("steps over budget", str(result["numPlannerErrors"]))
+    if out is not None:
+        table.add_row("written", str(out))
+    console.print(table)

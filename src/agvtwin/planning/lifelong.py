@@ -1,0 +1,133 @@
+"""Lifelong planning with turning (MAPF_T): one step at a time, AGVs that keep getting tasks.
+
+This first engine follows the League of Robot Runners' default approach: PIBT chooses a next
+cell for every AGV towards its current target (distance tables per target, cached); an AGV
+facing its cell moves forward, the others turn towards it; a forward move is kept only when
+the cell's occupant moves away too (cycles are fine), so every step is valid by construction.
+It ignores turn costs when it ranks cells and, like PIBT, it can livelock in dead ends: the
+complete, turn-aware engine is the next step of this issue.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+
+import numpy as np
+from numpy.typing import NDArray
+
+from agvtwin.planning.lattice import Lattice, bfs_distances
+from agvtwin.planning.pibt import NIL, pibt_step
+
+# Heading order E, S, W, N, as in LoRR; lattice.nbr uses the same order.
+TURN_TO = {1: "R", 2: "R", 3: "C"}  # (wanted - heading) % 4 -> action (180 degrees: turn right)
+
+
+class DistanceCache:
+    """BFS distance rows by target vertex, least recently used ones dropped first."""
+
+    def __init__(self, lattice: Lattice, capacity: int = 4096) -> None:
+        self.lattice = lattice
+        self.capacity = capacity
+        self.rows: OrderedDict[int, NDArray[np.int32]] = OrderedDict()
+
+    def row(self, target: int) -> NDArray[np.int32]:
+        """Distances from every vertex to ``target``."""
+        found = self.rows.get(target)
+        if found is not None:
+            self.rows.move_to_end(target)
+            return found
+        row = bfs_distances(self.lattice.nbr, target)
+        self.rows[target] = row
+        if len(self.rows) > self.capacity:
+            self.rows.popitem(last=False)
+        return row
+
+
+class StepPlanner:
+    """Chooses every AGV's action for one step (vertex ids, headings 0..3)."""
+
+    def __init__(self, lattice: Lattice, n_agents: int, seed: int = 0) -> None:
+        self.lattice = lattice
+        self.cache = DistanceCache(lattice)
+        v = lattice.n_vertices
+        self.prio = np.zeros(n_agents, dtype=np.float64)
+        self.rng = np.random.default_rng(seed)
+        self.prio += self.rng.random(n_agents) * 1e-3
+        self.ws = dict(
+            occ_now=np.full(v, NIL, np.int32),
+            occ_next=np.full(v, NIL, np.int32),
+            touched=np.empty(6 * n_agents + 1, np.int32),
+            agent=np.empty(n_agents + 1, np.int32),
+            cursor=np.empty(n_agents + 1, np.int32),
+            count=np.empty(n_agents + 1, np.int32),
+            cand=np.empty((n_agents + 1, 5), np.int32),
+            partner=np.empty(n_agents + 1, np.int32),
+        )
+        self.empty = np.empty(0, dtype=np.int32)
+
+    def step(
+        self, pos: NDArray[np.int32], heading: NDArray[np.int64], targets: NDArray[np.int32]
+    ) -> list[str]:
+        """Actions (F, R, C, W) that take every AGV towards its target without a conflict."""
+        n = pos.size
+        dist = np.stack([self.cache.row(int(t)) for t in targets]) if n else np.empty((0, 0))
+        dist = dist.astype(np.int32, copy=False)
+        at_target = pos == targets
+        self.prio[~at_target] += 1.0
+        self.prio[at_target] -= np.floor(self.prio[at_target])
+        order = np.argsort(-self.prio, kind="stable").astype(np.int32)
+        nxt = np.empty(n, dtype=np.int32)
+        pibt_step(
+            self.lattice.nbr,
+            dist,
+            targets.astype(np.int32),
+            pos.astype(np.int32),
+            order,
+            self.empty,
+            self.empty,
+            0,
+            nxt,
+            self.ws["occ_now"],
+            self.ws["occ_next"],
+            self.ws["touched"],
+            self.ws["agent"],
+            self.ws["cursor"],
+            self.ws["count"],
+            self.ws["cand"],
+            self.ws["partner"],
+            True,
+        )
+        return to_actions(self.lattice.nbr, pos, heading, nxt)
+
+
+def to_actions(
+    nbr: NDArray[np.int32],
+    pos: NDArray[np.int32],
+    heading: NDArray[np.int64],
+    nxt: NDArray[np.int32],
+) -> list[str]:
+    """Turn chosen next cells into actions; keep F only where the cell is being vacated."""
+    n = pos.size
+    actions = ["W"] * n
+    forward = np.zeros(n, dtype=bool)
+    for i in range(n):
+        if nxt[i] == pos[i]:
+            continue
+        want = int(np.flatnonzero(nbr[pos[i]] == nxt[i])[0])
+        turn = (want - int(heading[i])) % 4
+        if turn == 0:
+            forward[i] = True
+        else:
+            actions[i] = TURN_TO[turn]
+    occupant = {int(pos[i]): i for i in range(n)}
+    changed = True
+    while changed:  # an AGV may only move into a cell whose occupant moves on as well
+        changed = False
+        for i in np.flatnonzero(forward).tolist():
+            j = occupant.get(int(nxt[i]))
+            if j is not None and not forward[j]:
+                forward[i] = False
+                changed = True
+    for i in np.flatnonzero(forward).tolist():
+        actions[i] = "F"
+    return actions
