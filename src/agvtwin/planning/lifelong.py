@@ -4,8 +4,9 @@ This first engine follows the League of Robot Runners' default approach: PIBT ch
 cell for every AGV towards its current target (distance tables per target, cached); an AGV
 facing its cell moves forward, the others turn towards it; a forward move is kept only when
 the cell's occupant moves away too (cycles are fine), so every step is valid by construction.
-It ignores turn costs when it ranks cells and, like PIBT, it can livelock in dead ends: the
-complete, turn-aware engine is the next step of this issue.
+A neighbour cell is ranked by its distance plus the turns needed to face it, and waiting away
+from the target ranks below any move that gets nearer. Like PIBT it can livelock in dead
+ends and it congests at high density: a complete, windowed engine is the next step.
 """
 
 from __future__ import annotations
@@ -16,10 +17,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agvtwin.planning.lattice import Lattice, bfs_distances
-from agvtwin.planning.pibt import NIL, pibt_step
+from agvtwin.planning.pibt import NIL, pibt_step, seed_kernels
 
 # Heading order E, S, W, N, as in LoRR; lattice.nbr uses the same order.
 TURN_TO = {1: "R", 2: "R", 3: "C"}  # (wanted - heading) % 4 -> action (180 degrees: turn right)
+TURN_COST = np.array([0, 1, 2, 1], dtype=np.int32)  # steps of turning for (wanted - heading) % 4
 
 
 class DistanceCache:
@@ -53,6 +55,7 @@ class StepPlanner:
         self.prio = np.zeros(n_agents, dtype=np.float64)
         self.rng = np.random.default_rng(seed)
         self.prio += self.rng.random(n_agents) * 1e-3
+        seed_kernels(seed)  # PIBT's tie-breaking draws from numba's own generator
         self.ws = dict(
             occ_now=np.full(v, NIL, np.int32),
             occ_next=np.full(v, NIL, np.int32),
@@ -72,6 +75,17 @@ class StepPlanner:
         n = pos.size
         dist = np.stack([self.cache.row(int(t)) for t in targets]) if n else np.empty((0, 0))
         dist = dist.astype(np.int32, copy=False)
+        # Turning costs steps: rank each neighbour cell by the turns needed to face it plus
+        # its distance, so that an AGV keeps its heading on ties instead of spinning.
+        near = self.lattice.nbr[pos]
+        turns = TURN_COST[(np.arange(4)[None, :] - heading[:, None]) % 4]
+        rows, dirs = np.nonzero(near >= 0)
+        dist[rows, near[rows, dirs]] += turns[rows, dirs]
+        # Waiting away from the target gains nothing, while a turn makes progress: rank staying
+        # below any move that gets nearer, however many turns it needs.
+        here = np.arange(pos.size)
+        away = dist[here, pos] > 0
+        dist[here[away], pos[away]] += int(TURN_COST.max())
         at_target = pos == targets
         self.prio[~at_target] += 1.0
         self.prio[at_target] -= np.floor(self.prio[at_target])

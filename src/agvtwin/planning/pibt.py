@@ -21,6 +21,12 @@ NIL = -1
 
 
 @njit(cache=True)
+def seed_kernels(seed: int) -> None:
+    """Seed numba's random generator, which the kernels' tie-breaking draws from."""
+    np.random.seed(seed)
+
+
+@njit(cache=True)
 def _candidates(
     i: int, v: int, nbr: NDArray[np.int32], dist: NDArray[np.int32], out: NDArray[np.int32]
 ) -> int:
