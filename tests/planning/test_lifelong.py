@@ -59,3 +59,15 @@ def test_cli_writes_a_result_that_replays(monkeypatch, capsys, tmp_path) -> None
     result = json.loads(out.read_text())
     assert result["teamSize"] == 100 and result["makespan"] == 40
     assert replay(read_lorr(RANDOM_01, steps=40), result).num_finished == result["numTaskFinished"]
+
+
+def test_rotation_distances_count_turns_and_moves() -> None:
+    from agvtwin.planning.lattice import rotation_distances
+
+    lat = lattice_of(floor(["...."]))
+    d = rotation_distances(lat.nbr, 3)  # to the east end of a corridor
+    east, south, west, north = range(4)
+    assert d[4 * 0 + east] == 3  # three moves
+    assert d[4 * 0 + west] == 5  # turn round (two turns), then three moves
+    assert d[4 * 0 + north] == 4  # one turn, three moves
+    assert d[4 * 3 + south] == 0  # at the goal any heading will do

@@ -102,3 +102,37 @@ def distance_table(lattice: Lattice, goals: NDArray[np.int32]) -> NDArray[np.int
     for k, g in enumerate(unique):
         rows[k] = bfs_distances(lattice.nbr, int(g))
     return rows[inverse]
+
+
+@njit(cache=True)
+def rotation_distances(nbr: NDArray[np.int32], goal: int) -> NDArray[np.int32]:
+    """Steps from every state ``4*v + heading`` to ``goal`` (any heading) when a 90-degree turn
+    and a move forward each take one step (the MAPF_T action model; headings E, S, W, N)."""
+    v_count = nbr.shape[0]
+    dist = np.full(4 * v_count, UNREACHABLE, dtype=np.int32)
+    queue = np.empty(4 * v_count, dtype=np.int32)
+    tail = 0
+    for d in range(4):
+        dist[4 * goal + d] = 0
+        queue[tail] = 4 * goal + d
+        tail += 1
+    head = 0
+    while head < tail:
+        s = queue[head]
+        head += 1
+        v, d = s // 4, s % 4
+        # predecessors: turning into heading d from d - 1 (right) or d + 1 (left) ...
+        for p in (4 * v + (d + 3) % 4, 4 * v + (d + 1) % 4):
+            if dist[p] == UNREACHABLE:
+                dist[p] = dist[s] + 1
+                queue[tail] = p
+                tail += 1
+        # ... or moving forward with heading d from the vertex behind v
+        u = nbr[v, (d + 2) % 4]
+        if u >= 0:
+            p = 4 * u + d
+            if dist[p] == UNREACHABLE:
+                dist[p] = dist[s] + 1
+                queue[tail] = p
+                tail += 1
+    return dist
