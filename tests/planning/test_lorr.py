@@ -139,3 +139,92 @@ def test_the_best_known_random_01_paths_replay_without_a_conflict() -> None:
     assert best["numTaskFinished"] == 696
     del best["numTaskFinished"]  # without its schedule no task can be credited
     assert replay(inst, best).num_finished == 0
+
+
+def _result(paths: list[str], schedule: list[list[int]]) -> dict:
+    return {
+        "teamSize": len(paths),
+        "makespan": len(paths[0].split(",")),
+        "actualPaths": paths,
+        "schedule": schedule,
+    }
+
+
+def test_golden_an_agv_standing_on_its_first_errand_counts_it_at_the_end_of_the_step(
+    tmp_path,
+) -> None:
+    inst = read_lorr(_instance(tmp_path, ["0,1", "4"], [0, 9]), steps=2)
+    r = replay(inst, _result(["W,F", "W,W"], [[0, 0, 0]]))
+    assert r.finished == [(2, 0, 0)]  # errand 0 at the end of step 0, errand 1 after step 1
+    r = replay(inst, _result(["F,W", "W,W"], [[0, 0, 0]]))
+    assert r.finished == []  # moving off errand 0 in step 0: it does not count
+
+
+def test_golden_a_repeated_errand_counts_one_step_later(tmp_path) -> None:
+    inst = read_lorr(_instance(tmp_path, ["1,1", "4"], [0, 9]), steps=2)
+    assert replay(inst, _result(["F,W", "W,W"], [[0, 0, 0]])).finished == [(2, 0, 0)]
+
+
+def test_golden_tasks_move_or_drop_only_before_their_first_errand(tmp_path) -> None:
+    inst = read_lorr(_instance(tmp_path, ["3", "4"], [0, 9]), steps=3)
+    # task 0 moves from AGV 0 to AGV 1 before anyone reached it: fine
+    replay(inst, _result(["W,W,W", "W,W,W"], [[0, 0, 0], [1, 1, 0]]))
+    replay(inst, _result(["W,W,W", "W,W,W"], [[0, 0, 0], [1, 0, -1]]))  # a drop, also fine
+    inst2 = read_lorr(_instance(tmp_path, ["0,3", "4"], [0, 9]), steps=3)
+    with pytest.raises(LorrValidationError, match="after its first errand"):
+        replay(inst2, _result(["W,W,W", "W,W,W"], [[0, 0, 0], [1, 0, -1]]))
+
+
+def test_golden_a_task_revealed_after_step_s_can_be_taken_at_s_plus_1(tmp_path) -> None:
+    # two AGVs, reveal 1.0: tasks 0 and 1 are revealed; task 0 (errand 1) finishes at the end
+    # of step 0, which reveals task 2 for step 1 but not for step 0
+    inst = read_lorr(_instance(tmp_path, ["1", "4", "2"], [0, 9]), steps=2)
+    replay(inst, _result(["F,W", "W,W"], [[0, 0, 0], [1, 0, 2]]))
+    with pytest.raises(LorrValidationError, match="not a revealed"):
+        replay(inst, _result(["F,W", "W,W"], [[0, 0, 0], [0, 1, 2]]))
+
+
+@pytest.mark.parametrize(
+    "broken",
+    [
+        {"actualPaths": ["F,W,", "W,W"]},  # an empty action
+        {"actualPaths": ["FR", "W"]},  # not one of F, R, C, W
+        {"schedule": [[-1, 0, 0]]},  # a step before the first
+        {"schedule": [[9, 0, 0]]},  # a step after the last
+        {"schedule": [[0, 0, -7]]},  # a task id below -1
+        {"schedule": [[0, 0]]},  # an entry of the wrong shape
+        {"start": [[0, 0, "E"]]},  # too few starts
+        {"start": [[0, 0, "E"], [0, 9, "E"]]},  # a column off the map
+        {"teamSize": "x"},
+        {"actualPaths": None},
+    ],
+)
+def test_malformed_results_are_refused_with_a_clear_error(tmp_path, broken) -> None:
+    inst = read_lorr(_instance(tmp_path, ["1", "4"], [0, 9]), steps=2)
+    result = {**_result(["W,W", "W,W"], []), **broken}
+    with pytest.raises(LorrValidationError):
+        replay(inst, result)
+
+
+def test_a_result_of_the_wrong_length_is_refused_when_asked(tmp_path) -> None:
+    inst = read_lorr(_instance(tmp_path, ["1", "4"], [0, 9]), steps=2)
+    with pytest.raises(LorrValidationError, match="covers 2 steps, not 5"):
+        replay(inst, _result(["W,W", "W,W"], []), require_steps=5)
+
+
+@pytest.mark.parametrize(
+    "agents, tasks, message",
+    [
+        ([0, 0], ["1"], "two AGVs start on one location"),
+        ([0, 9], ["1,x"], "not a location"),
+        ([0, 9], [","], "not a location"),
+    ],
+)
+def test_malformed_instance_files_raise_plan_errors(tmp_path, agents, tasks, message) -> None:
+    with pytest.raises(PlanError, match=message):
+        read_lorr(_instance(tmp_path, tasks, agents))
+
+
+def test_task_ids_go_on_past_the_end_of_the_file(tmp_path) -> None:
+    inst = read_lorr(_instance(tmp_path, ["1", "4"], [0, 9]), steps=2)
+    assert inst.task(2).tolist() == inst.task(0).tolist() == [1]

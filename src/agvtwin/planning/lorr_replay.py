@@ -23,7 +23,6 @@ from typing import Any
 import numpy as np
 
 from agvtwin.errors import AgvtwinError
-from agvtwin.planning.actions import ACTIONS, apply_action
 from agvtwin.planning.lorr import LorrInstance
 
 
@@ -43,15 +42,35 @@ class Replay:
         return len(self.finished)
 
 
-def replay(instance: LorrInstance, result: dict[str, Any]) -> Replay:
+def replay(
+    instance: LorrInstance, result: dict[str, Any], require_steps: int | None = None
+) -> Replay:
     """Re-simulate a result and check it against its own figures.
 
+    Args:
+        instance: the instance the result claims to solve.
+        result: the result JSON, as a dictionary.
+        require_steps: when given, the result must cover exactly this many steps.
+
     Raises:
-        LorrValidationError: naming the step, the AGVs and the rule at the first violation.
+        LorrValidationError: naming the step, the AGVs and the rule at the first violation,
+            or what is malformed in the result.
     """
+    try:
+        return _replay(instance, result, require_steps)
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+        raise LorrValidationError(f"malformed result ({type(exc).__name__}: {exc})") from None
+
+
+# The replay's own model of the moves (independent of agvtwin.planning.actions).
+_MOVES = {0: (0, 1), 1: (1, 0), 2: (0, -1), 3: (-1, 0)}  # heading E, S, W, N -> (d_row, d_col)
+_TURNS = {"R": 1, "C": 3, "W": 0, "F": 0}
+
+
+def _replay(instance: LorrInstance, result: dict[str, Any], require_steps: int | None) -> Replay:
     n = instance.team_size
     graph = instance.graph
-    m = graph.shape[1]
+    rows, cols = graph.shape
     if result.get("actionModel", "MAPF_T") != "MAPF_T":
         raise LorrValidationError(f"action model {result.get('actionModel')!r}, not MAPF_T")
     if int(result.get("teamSize", n)) != n:
@@ -62,20 +81,40 @@ def replay(instance: LorrInstance, result: dict[str, Any]) -> Replay:
     steps = int(result.get("makespan", max((len(p) for p in paths), default=0)))
     if any(len(p) != steps for p in paths):
         raise LorrValidationError(f"every path must hold {steps} actions (the makespan)")
-    for i, start in enumerate(result.get("start", [])):
-        if [int(start[0]) * m + int(start[1]), start[2]] != [int(instance.starts[i]), "E"]:
-            raise LorrValidationError(f"AGV {i} starts at {start}, not at its start facing E")
+    if require_steps is not None and steps != require_steps:
+        raise LorrValidationError(f"the result covers {steps} steps, not {require_steps}")
+    if "start" in result:
+        starts = result["start"]
+        if len(starts) != n:
+            raise LorrValidationError(f"{len(starts)} start entries for {n} AGVs")
+        for i, entry in enumerate(starts):
+            r, c, h = int(entry[0]), int(entry[1]), entry[2]
+            if (
+                len(entry) != 3
+                or not (0 <= c < cols)
+                or r * cols + c != instance.starts[i]
+                or h != "E"
+            ):
+                raise LorrValidationError(f"AGV {i} starts at {entry}, not at its start facing E")
     schedule: dict[int, list[tuple[int, int]]] = {}
     for entry in result.get("schedule", []):
-        s, agent, task = (int(v) for v in entry)
+        if len(entry) != 3 or not all(isinstance(v, int) for v in entry):
+            raise LorrValidationError(f"schedule entry {entry}: expected [step, agent, task]")
+        s, agent, task = entry
+        if not 0 <= s < max(steps, 1) or task < -1:
+            raise LorrValidationError(
+                f"schedule entry {entry}: step outside 0..{steps - 1} or task below -1"
+            )
         schedule.setdefault(s, []).append((agent, task))
+    if np.unique(instance.starts).size != n:
+        raise LorrValidationError("two AGVs start in one cell")
     pos = instance.starts.copy()
     heading = np.zeros(n, dtype=np.int64)
     task_of = np.full(n, -1, dtype=np.int64)
     holder: dict[int, int] = {}
     progress: dict[int, int] = {}
     done: set[int] = set()
-    revealed = min(instance.revealed_target, instance.n_tasks)
+    revealed = instance.revealed_target
     finished: list[tuple[int, int, int]] = []
     for s in range(steps):
         for agent, task in schedule.get(s, []):
@@ -83,12 +122,16 @@ def replay(instance: LorrInstance, result: dict[str, Any]) -> Replay:
         new_pos = pos.copy()
         for i in range(n):
             action = paths[i][s]
-            if action not in ACTIONS:
+            if action not in _TURNS:
                 raise LorrValidationError(f"AGV {i}, step {s}: unknown action {action!r}")
-            moved = apply_action(graph, int(pos[i]), int(heading[i]), action)
-            if moved is None:
-                raise LorrValidationError(f"AGV {i}, step {s}: F leaves the free floor")
-            new_pos[i], heading[i] = moved
+            if action == "F":
+                dr, dc = _MOVES[int(heading[i])]
+                r, c = divmod(int(pos[i]), cols)
+                r, c = r + dr, c + dc
+                if not (0 <= r < rows and 0 <= c < cols) or not graph.free[r, c]:
+                    raise LorrValidationError(f"AGV {i}, step {s}: F leaves the free floor")
+                new_pos[i] = r * cols + c
+            heading[i] = (heading[i] + _TURNS[action]) % 4
         _check_conflicts(s, pos, new_pos)
         pos = new_pos
         for agent in np.flatnonzero(task_of >= 0).tolist():
@@ -101,7 +144,7 @@ def replay(instance: LorrInstance, result: dict[str, Any]) -> Replay:
                     done.add(t)
                     del holder[t]
                     task_of[agent] = -1
-        while revealed < instance.n_tasks and revealed - len(done) < instance.revealed_target:
+        while revealed - len(done) < instance.revealed_target:  # ids go on; errands repeat
             revealed += 1
     _check_figures(result, finished)
     return Replay(finished)

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from agvtwin.planning.actions import apply_action
-from agvtwin.planning.lattice import lattice_of
+from agvtwin.planning.lattice import UNREACHABLE, lattice_of
 from agvtwin.planning.lifelong import DistanceCache, StepPlanner
 from agvtwin.planning.lorr import LorrInstance
 
@@ -43,7 +43,7 @@ def run_lorr(
     heading = np.zeros(n, dtype=np.int64)
     task_of = np.full(n, -1, dtype=np.int64)
     progress_of: dict[int, int] = {}
-    unassigned: list[int] = list(range(min(instance.revealed_target, instance.n_tasks)))
+    unassigned: list[int] = list(range(instance.revealed_target))
     revealed = len(unassigned)
     finished_count = 0
     paths: list[list[str]] = [[] for _ in range(n)]
@@ -67,7 +67,8 @@ def run_lorr(
             errors += 1
         for i, action in enumerate(actions):
             moved = apply_action(graph, int(pos[i]), int(heading[i]), action)
-            assert moved is not None, "the step planner only moves into free cells"
+            if moved is None:
+                raise RuntimeError(f"the step planner moved AGV {i} off the floor at step {s}")
             pos[i], heading[i] = moved
             paths[i].append(action)
         for i in busy:
@@ -79,7 +80,7 @@ def run_lorr(
                     finished.append([s + 1, int(i), t])
                     finished_count += 1
                     task_of[i] = -1
-        while revealed < instance.n_tasks and revealed - finished_count < instance.revealed_target:
+        while revealed - finished_count < instance.revealed_target:  # task ids go on
             unassigned.append(revealed)
             revealed += 1
         if progress is not None:
@@ -118,10 +119,10 @@ def _assign_free(
     costs = np.stack([task_dist.row(f)[lattice.vertices(pos[free])] for f in firsts])
     taken = np.zeros(len(unassigned), dtype=bool)
     for k, agent in enumerate(free):
-        column = np.where(taken, np.iinfo(np.int32).max, costs[:, k])
+        column = np.where(taken | (costs[:, k] >= UNREACHABLE), np.iinfo(np.int32).max, costs[:, k])
         best = int(np.argmin(column))
-        if taken[best]:
-            break
+        if column[best] == np.iinfo(np.int32).max:  # nothing left that this AGV can reach
+            continue
         taken[best] = True
         task_of[agent] = unassigned[best]
         schedule.append([s, int(agent), unassigned[best]])
