@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from agvtwin.planning.pibt import NIL, pibt_step
+from agvtwin.planning.pibt import NIL, pibt_step, pibt_workspace
 
 # kernel status codes
 RUNNING, FOUND, EXHAUSTED, FULL, GROW_L, GROW_E, GROW_T, GROW_O = 0, 1, 2, 3, 4, 5, 6, 7
@@ -446,16 +446,9 @@ def plan_lacam(
     queue = np.empty(cap_h, dtype=np.int32)
     in_queue = np.zeros(cap_h, dtype=np.uint8)
     counters = np.zeros(8, dtype=np.int64)
-    ws = dict(
+    ws = pibt_workspace(n, v_count)
+    ws.update(
         ws_Q=np.empty(n, dtype=np.int32),
-        occ_now=np.full(v_count, NIL, dtype=np.int32),
-        occ_next=np.full(v_count, NIL, dtype=np.int32),
-        touched=np.empty(6 * n + 1, np.int32),
-        agent=np.empty(n + 1, np.int32),
-        cursor=np.empty(n + 1, np.int32),
-        count=np.empty(n + 1, np.int32),
-        cand=np.empty((n + 1, 5), np.int32),
-        partner=np.empty(n + 1, np.int32),
         fixed_who=np.empty(n + 1, np.int32),
         fixed_where=np.empty(n + 1, np.int32),
     )

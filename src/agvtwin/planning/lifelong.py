@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agvtwin.planning.lattice import Lattice, bfs_distances
-from agvtwin.planning.pibt import NIL, pibt_step, seed_kernels
+from agvtwin.planning.pibt import pibt_step, pibt_workspace, seed_kernels
 
 # Heading order E, S, W, N, as in LoRR; lattice.nbr uses the same order.
 TURN_TO = {1: "R", 2: "R", 3: "C"}  # (wanted - heading) % 4 -> action (180 degrees: turn right)
@@ -56,16 +56,7 @@ class StepPlanner:
         self.rng = np.random.default_rng(seed)
         self.prio += self.rng.random(n_agents) * 1e-3
         seed_kernels(seed)  # PIBT's tie-breaking draws from numba's own generator
-        self.ws = dict(
-            occ_now=np.full(v, NIL, np.int32),
-            occ_next=np.full(v, NIL, np.int32),
-            touched=np.empty(6 * n_agents + 1, np.int32),
-            agent=np.empty(n_agents + 1, np.int32),
-            cursor=np.empty(n_agents + 1, np.int32),
-            count=np.empty(n_agents + 1, np.int32),
-            cand=np.empty((n_agents + 1, 5), np.int32),
-            partner=np.empty(n_agents + 1, np.int32),
-        )
+        self.ws = pibt_workspace(n_agents, v)
         self.empty = np.empty(0, dtype=np.int32)
 
     def step(

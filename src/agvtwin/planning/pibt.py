@@ -20,6 +20,21 @@ from numpy.typing import NDArray
 NIL = -1
 
 
+def pibt_workspace(n_agents: int, n_vertices: int) -> dict[str, NDArray[np.int32]]:
+    """The work arrays of :func:`pibt_step` (keyword arguments), allocated once per run:
+    occupancy tables (all NIL, as pibt_step requires and leaves them) and the explicit stack."""
+    return {
+        "occ_now": np.full(n_vertices, NIL, dtype=np.int32),
+        "occ_next": np.full(n_vertices, NIL, dtype=np.int32),
+        "touched": np.empty(6 * n_agents + 1, dtype=np.int32),
+        "agent": np.empty(n_agents + 1, dtype=np.int32),
+        "cursor": np.empty(n_agents + 1, dtype=np.int32),
+        "count": np.empty(n_agents + 1, dtype=np.int32),
+        "cand": np.empty((n_agents + 1, 5), dtype=np.int32),
+        "partner": np.empty(n_agents + 1, dtype=np.int32),
+    }
+
+
 @njit(cache=True)
 def seed_kernels(seed: int) -> None:
     """Seed numba's random generator, which the kernels' tie-breaking draws from."""
