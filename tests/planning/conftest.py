@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import heapq
+import json
+from pathlib import Path
 
 import numpy as np
 
@@ -14,6 +16,36 @@ from agvtwin.planning import Instance
 def floor(layout: list[str]) -> FloorGraph:
     free = np.array([[c != "#" for c in row] for row in layout])
     return build_graph(free, ZoneGeometry(free.shape[0], free.shape[1], 1.0, Pose()))
+
+
+def lorr_files(
+    tmp: Path,
+    layout: list[str],
+    agents: list[tuple[int, int]],
+    tasks: list[list[tuple[int, int]]],
+    reveal: float = 1.0,
+) -> Path:
+    """A LoRR 2024 instance drawn as text ('.' free, '#' blocked) with agents at (row, col)
+    and tasks as lists of errand (row, col); returns the instance JSON's path."""
+    width = len(layout[0])
+    (tmp / "maps").mkdir(exist_ok=True)
+    rows = "\n".join(row.replace("#", "@") for row in layout)
+    (tmp / "maps/m.map").write_text(
+        f"type octile\nheight {len(layout)}\nwidth {width}\nmap\n{rows}\n"
+    )
+    locs = [str(a * width + b) for a, b in agents]
+    (tmp / "a.agents").write_text(f"# version for LoRR 2024\n{len(locs)}\n" + "\n".join(locs))
+    lines = [",".join(str(a * width + b) for a, b in task) for task in tasks]
+    (tmp / "t.tasks").write_text(f"# version for LoRR 2024\n{len(lines)}\n" + "\n".join(lines))
+    spec = {
+        "mapFile": "maps/m.map",
+        "agentFile": "a.agents",
+        "teamSize": len(agents),
+        "taskFile": "t.tasks",
+        "numTasksReveal": reveal,
+    }
+    (tmp / "I.json").write_text(json.dumps(spec))
+    return tmp / "I.json"
 
 
 def instance(

@@ -1,45 +1,97 @@
-"""The lifelong engine and the LoRR runner: every step valid, results replay exactly."""
+"""The lifelong engine and the LoRR runner: every step valid, results replay exactly, and the
+fleet keeps moving on floors where naive PIBT livelocks."""
 
 import json
 
 import numpy as np
+import pytest
 
-from agvtwin.planning.lattice import lattice_of
-from agvtwin.planning.lifelong import StepPlanner, to_actions
+from agvtwin.planning.lattice import lattice_of, rotation_distances
+from agvtwin.planning.lifelong import Goals, PibtPlanner, to_actions
 from agvtwin.planning.lorr import read_lorr
 from agvtwin.planning.lorr_replay import replay
 from agvtwin.planning.lorr_run import run_lorr
 from tests.cli.test_floor_cli import run
 from tests.conftest import SHARED
-from tests.planning.conftest import floor
+from tests.planning.conftest import floor, lorr_files
 from tests.planning.test_lorr import _instance
 
 RANDOM_01 = SHARED / "benchmarks/lorr2024/random.domain/RANDOM-01.json"
+F, R, C, W = range(4)
+
+CORRIDOR = ["#.#######", "........."]  # one lane, one passing bay near its west end
+DEAD_END = ["....#", "##.##", "##.##"]  # an alcove two cells deep off a short corridor
+
+
+def _run(tmp_path, layout, agents, tasks, planner, steps):
+    """Tasks go out in file order (greedy), so that the floor, not the scheduler, is tested."""
+    inst = read_lorr(lorr_files(tmp_path, layout, agents, tasks), steps=steps)
+    result = run_lorr(inst, planner=planner, assign="greedy")
+    assert replay(inst, result, require_steps=steps).num_finished == result["numTaskFinished"]
+    return result
 
 
 def test_an_agv_moves_forward_only_into_a_cell_that_is_vacated() -> None:
     lat = lattice_of(floor(["...."]))
     pos = np.array([0, 1, 2], dtype=np.int32)  # a queue facing east
     heading = np.zeros(3, dtype=np.int64)
-    # the front AGV turns instead of moving, so the two behind must wait
     nxt = np.array([1, 2, 3], dtype=np.int32)
-    assert to_actions(lat.nbr, pos, heading, nxt) == ["F", "F", "F"]
+    assert to_actions(lat.nbr, pos, heading, nxt).tolist() == [F, F, F]
     heading[2] = 1  # the front AGV faces south: it must turn (left) to face east
-    assert to_actions(lat.nbr, pos, heading, nxt) == ["W", "W", "C"]
+    assert to_actions(lat.nbr, pos, heading, nxt).tolist() == [W, W, C]
 
 
-def test_step_planner_turns_towards_a_target_behind() -> None:
+def test_pibt_step_planner_turns_towards_a_target_behind() -> None:
     lat = lattice_of(floor(["...."]))
-    planner = StepPlanner(lat, 1)
-    actions = planner.step(np.array([2], np.int32), np.zeros(1, np.int64), np.array([0], np.int32))
-    assert actions == ["R"]  # a 180-degree turn starts clockwise
+    planner = PibtPlanner(lat, 1)
+    goals = Goals.only(np.array([0], np.int32))
+    assert planner.step(np.array([2], np.int32), np.zeros(1, np.int64), goals).tolist() == [R]
 
 
-def test_runner_result_replays_to_the_same_count(tmp_path) -> None:
+@pytest.mark.parametrize("planner", ["epibt", "pibt", "paper"])
+def test_runner_result_replays_to_the_same_count(tmp_path, planner) -> None:
     inst = read_lorr(_instance(tmp_path, ["1,3", "4", "2", "0", "3"], [0, 9]), steps=30)
-    result = run_lorr(inst)
+    result = run_lorr(inst, planner=planner)
     assert result["numTaskFinished"] >= 3
     assert replay(inst, result).num_finished == result["numTaskFinished"]
+    assert result["planner"] == planner
+
+
+def test_two_agvs_head_on_in_a_one_lane_corridor_keep_passing(tmp_path) -> None:
+    # each shuttles between the two ends; they can pass only by the bay at column 1
+    tasks = [[(1, 8), (1, 0)], [(1, 0), (1, 8)]] * 10
+    epibt = _run(tmp_path, CORRIDOR, [(1, 0), (1, 8)], tasks, "epibt", 600)
+    pibt = _run(tmp_path, CORRIDOR, [(1, 0), (1, 8)], tasks, "pibt", 600)
+    assert pibt["numTaskFinished"] == 0  # naive PIBT livelocks here
+    # EPIBT's window alone gets them past each other once or twice; escapes keep them going
+    assert epibt["escapes"] >= 2
+    assert any(step > 400 for step, _, _ in epibt["tasksFinished"])
+
+
+def test_agvs_keep_getting_into_and_out_of_a_dead_end(tmp_path) -> None:
+    tasks = [[(0, 3)], [(2, 2)], [(0, 0)], [(2, 2)]] * 10
+    epibt = _run(tmp_path, DEAD_END, [(2, 2), (0, 0)], tasks, "epibt", 300)
+    pibt = _run(tmp_path, DEAD_END, [(2, 2), (0, 0)], tasks, "pibt", 300)
+    assert pibt["numTaskFinished"] <= 2  # naive PIBT gets stuck after the first errands
+    assert epibt["numTaskFinished"] >= 20
+
+
+def test_the_paper_baseline_counts_its_deadlock_in_the_corridor(tmp_path) -> None:
+    tasks = [[(1, 8), (1, 0)], [(1, 0), (1, 8)]] * 10
+    paper = _run(tmp_path, CORRIDOR, [(1, 0), (1, 8)], tasks, "paper", 100)
+    assert paper["numTaskFinished"] == 0 and paper["deadlocks"] >= 1
+
+
+def test_matching_moves_a_task_to_a_nearer_agv_before_its_first_errand(tmp_path) -> None:
+    # AGV 1 starts next to the only task, AGV 0 far away: greedy in AGV order would give the
+    # task to AGV 0 in a one-task world; matching gives it to AGV 1
+    layout = ["........"]
+    path = lorr_files(tmp_path, layout, [(0, 0), (0, 6)], [[(0, 7)], [(0, 1)]], reveal=1.0)
+    inst = read_lorr(path, steps=20)
+    result = run_lorr(inst, assign="matching")
+    first = {agent: task for s, agent, task in result["schedule"] if s == 0}
+    assert first == {0: 1, 1: 0}
+    assert replay(inst, result).num_finished == result["numTaskFinished"] >= 2
 
 
 def test_random_01_short_run_replays_and_meets_the_step_budget() -> None:
@@ -47,6 +99,7 @@ def test_random_01_short_run_replays_and_meets_the_step_budget() -> None:
     result = run_lorr(inst, step_time=1.0)
     assert replay(inst, result).num_finished == result["numTaskFinished"] > 0
     assert len(result["plannerTimes"]) == 60 and result["makespan"] == 60
+    assert result["numPlannerErrors"] == 0
     assert {"schedule", "tasksFinished", "actualPaths", "start"} <= result.keys()
 
 
@@ -61,9 +114,16 @@ def test_cli_writes_a_result_that_replays(monkeypatch, capsys, tmp_path) -> None
     assert replay(read_lorr(RANDOM_01, steps=40), result).num_finished == result["numTaskFinished"]
 
 
-def test_rotation_distances_count_turns_and_moves() -> None:
-    from agvtwin.planning.lattice import rotation_distances
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [(["--planner", "nope"], "unknown --planner"), (["--assign", "nope"], "unknown --assign")],
+)
+def test_cli_refuses_unknown_planners_and_assigners(monkeypatch, capsys, args, message) -> None:
+    code, _, err = run(monkeypatch, capsys, "lorr", str(RANDOM_01), "--steps", "5", *args)
+    assert code == 2 and message in err
 
+
+def test_rotation_distances_count_turns_and_moves() -> None:
     lat = lattice_of(floor(["...."]))
     d = rotation_distances(lat.nbr, 3)  # to the east end of a corridor
     east, south, west, north = range(4)

@@ -8,9 +8,10 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.progress import Progress, TextColumn
+from rich.progress import Progress, TaskID, TextColumn
 from rich.table import Table
 
+from agvtwin.bench import lorr as bench_lorr
 from agvtwin.bench import mapf
 from agvtwin.bench.data import shared_dir
 from agvtwin.bench.floor import GOAL_RATIO, as_rows, run_floor_bench
@@ -18,6 +19,8 @@ from agvtwin.bench.machine import describe_machine, machine_info
 from agvtwin.cli.output import console as make_console
 from agvtwin.errors import ExportError, ParameterError
 from agvtwin.planning import PLANNERS
+from agvtwin.planning.assign import ASSIGNERS
+from agvtwin.planning.lifelong import STEP_PLANNERS
 
 app = typer.Typer(
     help="Measure speed and quality on public maps and benchmarks (../shared by default, or "
@@ -173,4 +176,92 @@ def mapf_bench(
     console.print(table)
     if out is not None:
         write_rows(out, mapf.as_dicts(runs), dict(machine_info()))
+        console.print(f"written {out}")
+
+
+@app.command("lorr")
+def lorr_bench(
+    large: Annotated[
+        bool, typer.Option("--large", help="Also WAREHOUSE and SORTATION (10,000 AGVs each).")
+    ] = False,
+    planners: Annotated[
+        str, typer.Option(help=f"Comma-separated step planners ({', '.join(STEP_PLANNERS)}).")
+    ] = "epibt,paper",
+    assign: Annotated[str, typer.Option(help="Task assignment: matching or greedy.")] = (
+        "matching"
+    ),
+    steps: Annotated[
+        int | None,
+        typer.Option(
+            help="Steps per instance (default: simulation_time.json).", show_default=False
+        ),
+    ] = None,
+    step_time: Annotated[float, typer.Option(help="Planning budget per step, seconds.")] = 1.0,
+    only: Annotated[
+        str | None,
+        typer.Option(
+            help="Only instances whose name contains this (e.g. RANDOM-03).", show_default=False
+        ),
+    ] = None,
+    seed: Annotated[int, typer.Option(help="Planner seed.")] = 0,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            help="Also write the figures: .json (with the machine) or .csv.", show_default=False
+        ),
+    ] = None,
+) -> None:
+    """Run lifelong planning on the LoRR 2024 instances in SHARED/benchmarks/lorr2024."""
+    chosen = [p.strip() for p in planners.split(",") if p.strip()]
+    unknown = [p for p in chosen if p not in STEP_PLANNERS]
+    if unknown or not chosen:
+        raise ParameterError(
+            f"unknown planner(s) {unknown}; choose from {', '.join(STEP_PLANNERS)}"
+        )
+    if assign not in ASSIGNERS:
+        raise ParameterError(f"unknown --assign {assign!r}; choose {', '.join(ASSIGNERS)}")
+    if steps is not None and steps < 1:
+        raise ParameterError(f"--steps must be at least 1, got {steps}")
+    if not step_time > 0:
+        raise ParameterError(f"--step-time must be > 0 seconds, got {step_time}")
+    shared = shared_dir()
+    paths = [p for p in bench_lorr.instances(shared, large) if only is None or only in p.stem]
+    missing = [p for p in paths if not p.is_file()]
+    if missing or not paths:
+        raise ParameterError(
+            f"{missing[0] if missing else 'no instance matches --only'}: not found; "
+            "set $AGVTWIN_SHARED to the folder with benchmarks/lorr2024"
+        )
+    console = make_console()
+    console.print(f"machine: {describe_machine()}")
+    runs: list[bench_lorr.LorrRun] = []
+    with Progress(*Progress.get_default_columns(), TextColumn("{task.fields[now]}"),
+                  console=console) as progress:  # fmt: skip
+        for path in paths:
+            for name in chosen:
+                task = progress.add_task(f"{path.stem} {name}", total=None, now="")
+
+                def show(s: int, f: int, task: TaskID = task) -> None:
+                    progress.update(task, completed=s, now=f"{f} tasks")
+
+                run = bench_lorr.run_instance(path, name, assign, steps, step_time, seed, show)
+                progress.update(task, total=run.steps, completed=run.steps)
+                runs.append(run)
+    table = Table(
+        title=f"agvtwin bench lorr ({step_time:g} s per step, {assign} assignment; late: steps "
+        "over budget, when every AGV waited)"
+    )
+    for col in ("instance", "planner", "AGVs", "steps", "tasks", "tasks/step", "best", "ratio",
+                "ms/step med/p99/max", "late", "escapes", "deadlocks"):  # fmt: skip
+        table.add_column(col, justify="left" if col in ("instance", "planner") else "right")
+    for r in runs:
+        table.add_row(
+            r.instance, r.planner, str(r.agents), str(r.steps), str(r.tasks),
+            f"{r.throughput:.3f}", f"{r.best_known:.2f}", f"{100 * r.ratio:.0f} %",
+            f"{r.median_ms:.0f} / {r.p99_ms:.0f} / {r.max_ms:.0f}",
+            str(r.over_budget), str(r.escapes), str(r.deadlocks),
+        )  # fmt: skip
+    console.print(table)
+    if out is not None:
+        write_rows(out, bench_lorr.as_dicts(runs), dict(machine_info()))
         console.print(f"written {out}")

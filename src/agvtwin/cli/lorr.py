@@ -13,6 +13,8 @@ from rich.table import Table
 
 from agvtwin.cli.output import console as make_console
 from agvtwin.errors import ParameterError
+from agvtwin.planning.assign import ASSIGNERS
+from agvtwin.planning.lifelong import STEP_PLANNERS
 from agvtwin.planning.lorr import read_lorr
 from agvtwin.planning.lorr_replay import replay
 from agvtwin.planning.lorr_run import run_lorr
@@ -36,6 +38,17 @@ def lorr_command(
             help="Seconds the planner may take per step; a late step makes every AGV wait."
         ),
     ] = 1.0,
+    planner: Annotated[
+        str,
+        typer.Option(help=f"Step planner: {', '.join(STEP_PLANNERS)} (paper: the baseline)."),
+    ] = "epibt",
+    assign: Annotated[
+        str,
+        typer.Option(
+            help="Task assignment: matching (min-cost, re-assigned every step until the first "
+            "errand) or greedy (nearest task, never undone)."
+        ),
+    ] = "matching",
     seed: Annotated[int, typer.Option(help="Seed of the planner.")] = 0,
     out: Annotated[
         Path | None,
@@ -52,6 +65,10 @@ def lorr_command(
         raise ParameterError(f"--steps must be at least 1, got {steps}")
     if not step_time > 0:
         raise ParameterError(f"--step-time must be > 0 seconds, got {step_time}")
+    if planner not in STEP_PLANNERS:
+        raise ParameterError(f"unknown --planner {planner!r}; choose {', '.join(STEP_PLANNERS)}")
+    if assign not in ASSIGNERS:
+        raise ParameterError(f"unknown --assign {assign!r}; choose {', '.join(ASSIGNERS)}")
     instance = read_lorr(instance_path, steps=steps)
     console = make_console()
     with Progress(
@@ -69,6 +86,8 @@ def lorr_command(
             instance,
             step_time=step_time,
             seed=seed,
+            planner=planner,
+            assign=assign,
             progress=lambda s, f: bar.update(task, completed=s, done=f"{f} tasks"),
         )
     checked = replay(instance, result)  # the independent validator: raises on any violation
@@ -76,7 +95,8 @@ def lorr_command(
         out.write_text(json.dumps(result) + "\n")
     times = np.array(result["plannerTimes"]) if result["plannerTimes"] else np.zeros(1)
     table = Table(
-        title=f"{instance.name}: {instance.team_size} AGVs, {instance.steps} steps",
+        title=f"{instance.name}: {instance.team_size} AGVs, {instance.steps} steps, "
+        f"{planner} with {assign} assignment",
         show_header=False,
         title_justify="left",
     )
@@ -90,6 +110,7 @@ def lorr_command(
         f"p99 {1000 * np.percentile(times, 99):.1f} ms, max {1000 * times.max():.1f} ms",
     )
     table.add_row("steps over budget", str(result["numPlannerErrors"]))
+    table.add_row("escapes / deadlocks", f"{result['escapes']} / {result['deadlocks']}")
     if out is not None:
         table.add_row("written", str(out))
     console.print(table)

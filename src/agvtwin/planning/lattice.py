@@ -136,3 +136,52 @@ def rotation_distances(nbr: NDArray[np.int32], goal: int) -> NDArray[np.int32]:
                 queue[tail] = p
                 tail += 1
     return dist
+
+
+@njit(cache=True)
+def weighted_rotation_distances(
+    nbr: NDArray[np.int32], goal: int, forward_cost: NDArray[np.int32], turn_cost: int
+) -> NDArray[np.int32]:
+    """Cost from every state ``4*v + heading`` to ``goal`` when moving forward from ``v``
+    facing ``d`` costs ``forward_cost[v, d]`` and a 90-degree turn ``turn_cost`` (small
+    positive integers): Dijkstra with buckets (Dial's algorithm), over the reversed moves."""
+    n_states = 4 * nbr.shape[0]
+    top = max(int(forward_cost.max()), turn_cost)
+    dist = np.full(n_states, UNREACHABLE, dtype=np.int32)
+    size = n_states * top + 1
+    head = np.full(size, -1, dtype=np.int64)  # per cost: linked list of queued entries
+    entry_state = np.empty(3 * n_states + 4, dtype=np.int32)
+    entry_next = np.empty(3 * n_states + 4, dtype=np.int64)
+    used = 0
+    for d in range(4):
+        dist[4 * goal + d] = 0
+        entry_state[used], entry_next[used] = 4 * goal + d, head[0]
+        head[0] = used
+        used += 1
+    cost = 0
+    while cost < size:
+        e = head[cost]
+        if e < 0:
+            cost += 1
+            continue
+        head[cost] = entry_next[e]
+        s = entry_state[e]
+        if dist[s] != cost:  # a stale entry: s was settled cheaper
+            continue
+        v, d = s // 4, s % 4
+        for k in range(3):
+            if k < 2:  # turning into heading d from d - 1 or d + 1
+                p = 4 * v + (d + 3) % 4 if k == 0 else 4 * v + (d + 1) % 4
+                c = cost + turn_cost
+            else:  # moving forward with heading d from the vertex behind v
+                u = nbr[v, (d + 2) % 4]
+                if u < 0:
+                    continue
+                p = 4 * u + d
+                c = cost + forward_cost[u, d]
+            if c < dist[p]:
+                dist[p] = c
+                entry_state[used], entry_next[used] = p, head[c]
+                head[c] = used
+                used += 1
+    return dist

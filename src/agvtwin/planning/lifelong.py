@@ -1,80 +1,355 @@
-"""Lifelong planning with turning (MAPF_T): one step at a time, AGVs that keep getting tasks.
+"""Lifelong planning: AGVs that keep getting targets, one step at a time.
 
-This first engine follows the League of Robot Runners' default approach: PIBT chooses a next
-cell for every AGV towards its current target (distance tables per target, cached); an AGV
-facing its cell moves forward, the others turn towards it; a forward move is kept only when
-the cell's occupant moves away too (cycles are fine), so every step is valid by construction.
-A neighbour cell is ranked by its distance plus the turns needed to face it, and waiting away
-from the target ranks below any move that gets nearer. Like PIBT it can livelock in dead
-ends and it congests at high density: a complete, windowed engine is the next step.
+A step planner gets every AGV's vertex, heading and current target (plus, for priorities, the
+distance still to go after that target) and returns one action per AGV, conflict-free. Three
+step planners share that interface (:data:`STEP_PLANNERS`):
+
+- ``epibt`` (default): PIBT over multi-action operations (:mod:`agvtwin.planning.epibt`), in
+  MAPF_T or the 4-neighbour model; turns are planned as part of short action strings, and an
+  AGV in the way is evicted to any operation that fits, which is what keeps dense floors moving.
+- ``pibt``: PIBT on cells with turning added afterwards (the League of Robot Runners' default
+  approach); fast, but it livelocks in dead ends and congests from about 400 AGVs on.
+- ``paper``: the paper's second layer in lifelong form: each AGV follows its own shortest path
+  (recomputed when its target changes, and around AGVs parked in its way) and waits while the
+  next zone is taken; waiting AGVs that wait on each other in a cycle are deadlocked, and the
+  planner counts them instead of pretending to resolve them.
+
+Actions are indices into the model's letters (``FRCW`` for MAPF_T: forward, turn clockwise,
+turn counter-clockwise, wait).
 """
 
 from __future__ import annotations
 
-from collections import OrderedDict
+import time
+from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-from agvtwin.planning.lattice import Lattice, bfs_distances
+from agvtwin.planning import epibt, guidance
+from agvtwin.planning.escape import Escape, plan_escape
+from agvtwin.planning.lattice import (
+    UNREACHABLE,
+    Lattice,
+    bfs_avoiding,
+    bfs_distances,
+    rotation_distances,
+    weighted_rotation_distances,
+)
 from agvtwin.planning.pibt import pibt_step, pibt_workspace, seed_kernels
 
 # Heading order E, S, W, N, as in LoRR; lattice.nbr uses the same order.
-TURN_TO = {1: "R", 2: "R", 3: "C"}  # (wanted - heading) % 4 -> action (180 degrees: turn right)
+F, R, C, W = range(4)
+TURN_TO = {1: R, 2: R, 3: C}  # (wanted - heading) % 4 -> action (180 degrees: turn right)
 TURN_COST = np.array([0, 1, 2, 1], dtype=np.int32)  # steps of turning for (wanted - heading) % 4
+TABLE_BYTES = 2 << 30
+"""Memory the distance pool may use (rows beyond it are recomputed when needed again)."""
 
 
-class DistanceCache:
-    """BFS distance rows by target vertex, least recently used ones dropped first."""
+class DistanceTables:
+    """Distances to target vertices, one row per target in a preallocated pool; when the pool
+    is full the least recently used row is overwritten.
 
-    def __init__(self, lattice: Lattice, capacity: int = 4096) -> None:
+    Rows hold hop counts per vertex, or, with ``turning``, steps per state ``4 * v + heading``
+    where a 90-degree turn costs a step too (MAPF_T).
+    """
+
+    def __init__(
+        self,
+        lattice: Lattice,
+        capacity: int | None = None,
+        turning: bool = False,
+        forward_cost: NDArray[np.int32] | None = None,
+    ) -> None:
+        v = lattice.n_vertices
+        width = 4 * v if turning else v
+        if capacity is None:
+            capacity = max(1, min(v, TABLE_BYTES // (4 * max(width, 1))))
         self.lattice = lattice
-        self.capacity = capacity
-        self.rows: OrderedDict[int, NDArray[np.int32]] = OrderedDict()
+        self.turning = turning
+        self.forward_cost = forward_cost
+        self.rows = np.empty((capacity, width), dtype=np.int32)
+        self.goal_of = np.full(capacity, -1, dtype=np.int64)
+        self.used = np.zeros(capacity, dtype=np.int64)
+        self.slot_of: dict[int, int] = {}
+        self.clock = 0
+
+    def slots(self, targets: NDArray[np.int32]) -> NDArray[np.int32]:
+        """The pool row of each target vertex, computing the missing rows."""
+        self.clock += 1
+        unique, inverse = np.unique(targets, return_inverse=True)
+        if unique.size > self.rows.shape[0]:
+            raise ValueError(f"{unique.size} targets but room for {self.rows.shape[0]} rows")
+        out = np.empty(unique.size, dtype=np.int32)
+        for k, goal in enumerate(unique.tolist()):
+            out[k] = self._slot(goal)
+        return out[inverse].astype(np.int32)
 
     def row(self, target: int) -> NDArray[np.int32]:
         """Distances from every vertex to ``target``."""
-        found = self.rows.get(target)
-        if found is not None:
-            self.rows.move_to_end(target)
-            return found
-        row = bfs_distances(self.lattice.nbr, target)
-        self.rows[target] = row
-        if len(self.rows) > self.capacity:
-            self.rows.popitem(last=False)
+        self.clock += 1
+        row: NDArray[np.int32] = self.rows[self._slot(int(target))]
         return row
 
+    def _slot(self, goal: int) -> int:
+        slot = self.slot_of.get(goal)
+        if slot is None:
+            slot = int(np.argmin(self.used))
+            old = int(self.goal_of[slot])
+            if old >= 0:
+                del self.slot_of[old]
+            if self.forward_cost is not None:
+                self.rows[slot] = weighted_rotation_distances(
+                    self.lattice.nbr, goal, self.forward_cost, guidance.STEP
+                )
+            else:
+                search = rotation_distances if self.turning else bfs_distances
+                self.rows[slot] = search(self.lattice.nbr, goal)
+            self.goal_of[slot] = goal
+            self.slot_of[goal] = slot
+        self.used[slot] = self.clock
+        return slot
 
-class StepPlanner:
-    """Chooses every AGV's action for one step (vertex ids, headings 0..3)."""
 
-    def __init__(self, lattice: Lattice, n_agents: int, seed: int = 0) -> None:
-        self.lattice = lattice
-        self.cache = DistanceCache(lattice)
-        v = lattice.n_vertices
-        self.prio = np.zeros(n_agents, dtype=np.float64)
-        self.rng = np.random.default_rng(seed)
-        self.prio += self.rng.random(n_agents) * 1e-3
-        seed_kernels(seed)  # PIBT's tie-breaking draws from numba's own generator
-        self.ws = pibt_workspace(n_agents, v)
-        self.empty = np.empty(0, dtype=np.int32)
+@dataclass(frozen=True, eq=False)
+class Goals:
+    """What each AGV heads for.
+
+    Attributes:
+        target: ``(N,)`` vertex of the current errand (an AGV without a task: its own vertex).
+        after: ``(N,)`` vertex of the errand after it (-1: none), so that an AGV can arrive
+            facing its way on.
+        rest: ``(N,)`` steps still to go after the target (for priorities).
+    """
+
+    target: NDArray[np.int32]
+    after: NDArray[np.int32]
+    rest: NDArray[np.int64]
+
+    @classmethod
+    def only(cls, target: NDArray[np.int32]) -> Goals:
+        """Targets with nothing after them."""
+        target = np.asarray(target, dtype=np.int32)
+        return cls(target, np.full(target.size, -1, np.int32), np.zeros(target.size, np.int64))
+
+
+class StepPlanner(Protocol):
+    """What the lifelong runner needs from a step planner."""
+
+    name: str
+    deadlocks: int
+    escapes: int
 
     def step(
-        self, pos: NDArray[np.int32], heading: NDArray[np.int64], targets: NDArray[np.int32]
-    ) -> list[str]:
-        """Actions (F, R, C, W) that take every AGV towards its target without a conflict."""
+        self,
+        vertices: NDArray[np.int32],
+        headings: NDArray[np.int64],
+        goals: Goals,
+        deadline: float | None = None,
+    ) -> NDArray[np.int8]:
+        """One conflict-free action per AGV (indices into ``FRCW``); optional work stops by
+        ``deadline`` (a ``time.perf_counter`` value)."""
+        ...
+
+
+class EpibtPlanner:
+    """The default engine: EPIBT on guided distance tables, with escapes for stuck AGVs.
+
+    Every step it starts from last step's operations carried one step on (they still fit
+    together) and sweeps the fleet in priority order while AGVs find better operations and
+    ``think`` seconds are not used up. Priorities follow EPIBT: the AGV with the least still
+    to go on its task (to its target plus ``rest``) decides first, so that tasks about to
+    finish do. Distances are over (vertex, heading) and, with ``lanes``, on soft one-way
+    lanes (:mod:`agvtwin.planning.guidance`), which keeps streams from meeting head-on. An
+    AGV with a target that has not moved for :attr:`STALL` steps gets an escape
+    (:mod:`agvtwin.planning.escape`): a complete plan for it and its neighbours.
+    """
+
+    name = "epibt"
+    STALL = 32
+    """Steps an AGV with a target may stand still before an escape is planned for it."""
+
+    def __init__(
+        self,
+        lattice: Lattice,
+        n_agents: int,
+        model: str = epibt.MAPF_T,
+        depth: int = 4,
+        seed: int = 0,
+        tables: DistanceTables | None = None,
+        think: float = 0.3,
+        budget: int = 3000,
+        lanes: int | None = 5,
+        width: int | None = None,
+    ) -> None:
+        self.lattice = lattice
+        self.turning = model == epibt.MAPF_T
+        self.model = (epibt.mapf_t_model if self.turning else epibt.mapf_model)(lattice)
+        self.ops = epibt.operations(model, depth)
+        self.shift = epibt.shift_table(self.model, self.ops)
+        self.tables = tables if tables is not None else DistanceTables(lattice)
+        v = lattice.n_vertices
+        if self.turning and 16 * v * v <= TABLE_BYTES:  # every target's turning row fits
+            if lanes is not None:
+                lane_width = width if width is not None else _width(lattice)
+                costs = guidance.lane_costs(lattice, lane_width, lanes)
+            self.tables = DistanceTables(
+                lattice, turning=True, forward_cost=costs if lanes is not None else None
+            )
+            self.tables.slots(np.arange(v, dtype=np.int32))  # all of them, before any clock
+        self.think, self.budget, self.seed = think, budget, seed
+        self.tie = np.random.default_rng(seed).random(n_agents)
+        self.desire = np.zeros(n_agents, dtype=np.int32)
+        self.expected: NDArray[np.int32] | None = None
+        self.cand = np.empty((n_agents, self.ops.shape[0]), dtype=np.int16)
+        self.n_cand = np.empty(n_agents, dtype=np.int32)
+        self.used_pos = np.full(v * depth, -1, dtype=np.int32)
+        self.used_edge = np.full(2 * v * depth, -1, dtype=np.int32)
+        self.still = np.zeros(n_agents, dtype=np.int64)
+        self.last_vertex = np.full(n_agents, -1, dtype=np.int64)
+        self.escape: Escape | None = None
+        self.escapes = 0
+        self.deadlocks = 0
+        self._compile()
+
+    def _compile(self) -> None:
+        """Compile (or load) the kernels now, before any step's clock runs."""
+        m, none = self.model, np.empty(0, dtype=np.int32)
+        epibt.score_operations(
+            m.succ, m.cell, m.heading, self.lattice.nbr, self.ops, none, none,
+            self.tables.rows, self.tables.turning, none, none, none, self.cand[:0], none,
+        )  # fmt: skip
+        epibt.epibt_sweeps(
+            m.succ, m.cell, m.edge, self.ops, none, self.cand[:0], none, none, none,
+            self.used_pos, self.used_edge, 1, 1, none,
+        )  # fmt: skip
+
+    def step(
+        self,
+        vertices: NDArray[np.int32],
+        headings: NDArray[np.int64],
+        goals: Goals,
+        deadline: float | None = None,
+    ) -> NDArray[np.int8]:
+        """One conflict-free action per AGV."""
+        m = self.model
+        targets = goals.target
+        states = m.states(vertices, headings)
+        after_slot = np.full(targets.size, -1, dtype=np.int32)
+        more = goals.after >= 0
+        after_slot[more] = self.tables.slots(goals.after[more])
+        slot = self.tables.slots(targets)  # second: these rows must be there, whatever the pool
+        to_go = self.tables.rows[slot, states if self.tables.turning else vertices]
+        # Last step's operations, one step on, still fit together: start from them when the
+        # fleet did what was planned (else, e.g. after a late step, from everyone waiting).
+        if self.expected is not None and np.array_equal(states, self.expected):
+            self.desire = self.shift[self.desire]
+        else:
+            self.desire[:] = 0
+        epibt.score_operations(
+            m.succ, m.cell, m.heading, self.lattice.nbr, self.ops, states, targets,
+            self.tables.rows, self.tables.turning, slot, after_slot, self.desire, self.cand,
+            self.n_cand,
+        )  # fmt: skip
+        escape, blocked = self._escape(vertices, targets)
+        if escape is not None:  # its AGVs follow their plan; nobody else enters its region
+            self.n_cand[escape.agents] = 0
+            self.desire[escape.agents] = 0
+        key = to_go.astype(np.float64) + goals.rest + self.tie
+        order = np.argsort(key, kind="stable").astype(np.int32)
+        # Sweep again while AGVs still find better operations and time is left: each sweep
+        # lets every AGV take a better operation now that the others have settled.
+        start = last = time.perf_counter()
+        while True:
+            changed = epibt.epibt_sweeps(
+                m.succ, m.cell, m.edge, self.ops, states, self.cand, self.n_cand, order,
+                self.desire, self.used_pos, self.used_edge, 1, self.budget, blocked,
+            )  # fmt: skip
+            now = time.perf_counter()
+            until = start + self.think if deadline is None else min(start + self.think, deadline)
+            if not changed or now + (now - last) > until:
+                break
+            last = now
+        first = self.ops[self.desire, 0].astype(np.int8)
+        if escape is not None:
+            first[escape.agents] = escape.actions(
+                self.lattice.nbr, vertices, headings, self.turning
+            )
+        self.expected = m.succ[states, first]
+        out: NDArray[np.int8] = first
+        return out
+
+    def _escape(
+        self, vertices: NDArray[np.int32], targets: NDArray[np.int32]
+    ) -> tuple[Escape | None, NDArray[np.int32]]:
+        """The escape running this step (starting one for the AGV stuck longest, if any has
+        been for :attr:`STALL` steps), and the vertices it keeps the others out of."""
+        moved = vertices != self.last_vertex
+        self.still = np.where(moved, 0, self.still + 1)
+        self.last_vertex = vertices.astype(np.int64)
+        if self.escape is not None and self.escape.done(vertices):
+            self.escape = None
+        if self.escape is None:
+            waiting = np.where(vertices != targets, self.still, -1)
+            worst = int(np.argmax(waiting)) if waiting.size else 0
+            if waiting.size and waiting[worst] >= self.STALL:
+                self.escape = plan_escape(
+                    self.lattice, vertices, worst, int(targets[worst]), self.seed, targets
+                )
+                self.still[worst] = 0  # found or not: not again before another STALL steps
+                if self.escape is not None:
+                    self.escapes += 1
+        if self.escape is None:
+            return None, np.empty(0, dtype=np.int32)
+        return self.escape, self.escape.region
+
+
+def _width(lattice: Lattice) -> int:
+    """The zone grid's width, recovered from the east neighbours (1 for a single column)."""
+    v = np.flatnonzero(lattice.nbr[:, 1] >= 0)
+    if not v.size:
+        return 1
+    return int(lattice.zone_of_vertex[lattice.nbr[v[0], 1]] - lattice.zone_of_vertex[v[0]])
+
+
+class PibtPlanner:
+    """PIBT on cells, then actions (the LoRR default approach): a neighbour cell is ranked by
+    its distance plus the turns needed to face it; an AGV facing its cell moves forward, the
+    others turn towards it, and a forward move is kept only into a cell that is vacated."""
+
+    name = "pibt"
+
+    def __init__(
+        self, lattice: Lattice, n_agents: int, seed: int = 0, tables: DistanceTables | None = None
+    ) -> None:
+        self.lattice = lattice
+        self.tables = tables if tables is not None else DistanceTables(lattice)
+        self.prio = np.random.default_rng(seed).random(n_agents) * 1e-3
+        seed_kernels(seed)  # PIBT's tie-breaking draws from numba's own generator
+        self.ws = pibt_workspace(n_agents, lattice.n_vertices)
+        self.empty = np.empty(0, dtype=np.int32)
+        self.deadlocks = self.escapes = 0
+
+    def step(
+        self,
+        vertices: NDArray[np.int32],
+        headings: NDArray[np.int64],
+        goals: Goals,
+        deadline: float | None = None,
+    ) -> NDArray[np.int8]:
+        """One conflict-free action per AGV."""
+        targets = goals.target
+        pos = vertices
         n = pos.size
-        dist = np.stack([self.cache.row(int(t)) for t in targets]) if n else np.empty((0, 0))
-        dist = dist.astype(np.int32, copy=False)
-        # Turning costs steps: rank each neighbour cell by the turns needed to face it plus
-        # its distance, so that an AGV keeps its heading on ties instead of spinning.
+        dist = self.tables.rows[self.tables.slots(targets)] if n else np.empty((0, 0), np.int32)
         near = self.lattice.nbr[pos]
-        turns = TURN_COST[(np.arange(4)[None, :] - heading[:, None]) % 4]
+        turns = TURN_COST[(np.arange(4)[None, :] - headings[:, None]) % 4]
         rows, dirs = np.nonzero(near >= 0)
         dist[rows, near[rows, dirs]] += turns[rows, dirs]
         # Waiting away from the target gains nothing, while a turn makes progress: rank staying
         # below any move that gets nearer, however many turns it needs.
-        here = np.arange(pos.size)
+        here = np.arange(n)
         away = dist[here, pos] > 0
         dist[here[away], pos[away]] += int(TURN_COST.max())
         at_target = pos == targets
@@ -82,27 +357,118 @@ class StepPlanner:
         self.prio[at_target] -= np.floor(self.prio[at_target])
         order = np.argsort(-self.prio, kind="stable").astype(np.int32)
         nxt = np.empty(n, dtype=np.int32)
+        ws = self.ws
         pibt_step(
-            self.lattice.nbr,
-            dist,
-            targets.astype(np.int32),
-            pos.astype(np.int32),
-            order,
-            self.empty,
-            self.empty,
-            0,
-            nxt,
-            self.ws["occ_now"],
-            self.ws["occ_next"],
-            self.ws["touched"],
-            self.ws["agent"],
-            self.ws["cursor"],
-            self.ws["count"],
-            self.ws["cand"],
-            self.ws["partner"],
-            True,
-        )
-        return to_actions(self.lattice.nbr, pos, heading, nxt)
+            self.lattice.nbr, dist, targets.astype(np.int32), pos.astype(np.int32), order,
+            self.empty, self.empty, 0, nxt, ws["occ_now"], ws["occ_next"], ws["touched"],
+            ws["agent"], ws["cursor"], ws["count"], ws["cand"], ws["partner"], True,
+        )  # fmt: skip
+        return to_actions(self.lattice.nbr, pos, headings, nxt)
+
+
+class PaperPlanner:
+    """The paper's Dijkstra-plus-waiting in lifelong form (section IV.C).
+
+    Each AGV follows its own shortest path, ignoring the others, and turns where the path
+    turns. An AGV whose next zone is taken waits (the first to get there goes first). When an
+    AGV has waited ``PATIENCE`` steps behind AGVs that do not move, it recalculates its path
+    around them (the paper's recalculation). AGVs that wait on each other in a cycle are
+    deadlocked: each new cycle adds one to :attr:`deadlocks`, and its AGVs stay stuck until
+    something else moves them, as in the paper's system.
+    """
+
+    name = "paper"
+    PATIENCE = 3
+
+    def __init__(
+        self, lattice: Lattice, n_agents: int, seed: int = 0, tables: DistanceTables | None = None
+    ) -> None:
+        self.lattice = lattice
+        self.tables = tables if tables is not None else DistanceTables(lattice)
+        self.waited = np.zeros(n_agents, dtype=np.int64)
+        self.detour: dict[int, tuple[int, NDArray[np.int32]]] = {}  # agent -> (target, row)
+        self.cycles: set[frozenset[int]] = set()
+        self.deadlocks = self.escapes = 0
+
+    def step(
+        self,
+        vertices: NDArray[np.int32],
+        headings: NDArray[np.int64],
+        goals: Goals,
+        deadline: float | None = None,
+    ) -> NDArray[np.int8]:
+        """One conflict-free action per AGV."""
+        targets = goals.target
+        nbr = self.lattice.nbr
+        n = vertices.size
+        slot = self.tables.slots(targets)
+        occupant = {int(v): i for i, v in enumerate(vertices.tolist())}
+        want = vertices.astype(np.int32).copy()
+        for i in range(n):
+            dist = self._row(i, int(targets[i]), slot[i])
+            v = int(vertices[i])
+            if dist[v] == 0 or dist[v] >= UNREACHABLE:
+                continue
+            best = [k for k in range(4) if nbr[v, k] >= 0 and dist[nbr[v, k]] == dist[v] - 1]
+            if not best:
+                continue
+            k = min(best, key=lambda d: int(TURN_COST[(d - int(headings[i])) % 4]))
+            want[i] = nbr[v, k]
+        claimed: set[int] = set()
+        nxt = vertices.astype(np.int32).copy()
+        blocker = np.full(n, -1, dtype=np.int64)
+        for i in range(n):  # first come, first served
+            u = int(want[i])
+            if u == vertices[i]:
+                continue
+            j = occupant.get(u)
+            if u in claimed or (j is not None and want[j] == vertices[i]):
+                blocker[i] = -1 if j is None else j
+                continue
+            claimed.add(u)
+            nxt[i] = u
+            if j is not None:
+                blocker[i] = j
+        actions = to_actions(nbr, vertices, headings, nxt)
+        stuck = (actions == W) & (want != vertices)
+        self.waited = np.where(stuck, self.waited + 1, 0)
+        self._count_cycles(np.where(stuck, blocker, -1))
+        for i in np.flatnonzero(self.waited >= self.PATIENCE).tolist():
+            blocked = np.zeros(self.lattice.n_vertices, dtype=np.bool_)
+            parked = vertices[self.waited > 0]
+            blocked[parked] = True
+            blocked[targets[i]] = False
+            row = bfs_avoiding(nbr, int(targets[i]), blocked)
+            if row[vertices[i]] < UNREACHABLE:
+                self.detour[i] = (int(targets[i]), row)
+            self.waited[i] = 0
+        return actions
+
+    def _row(self, i: int, target: int, slot: int) -> NDArray[np.int32]:
+        kept = self.detour.get(i)
+        if kept is not None and kept[0] == target:
+            return kept[1]
+        self.detour.pop(i, None)
+        row: NDArray[np.int32] = self.tables.rows[slot]
+        return row
+
+    def _count_cycles(self, waits_for: NDArray[np.int64]) -> None:
+        """Count each new cycle of AGVs waiting on each other once."""
+        now: set[frozenset[int]] = set()
+        state = np.zeros(waits_for.size, dtype=np.int8)  # 0 new, 1 on the walk, 2 done
+        for start in range(waits_for.size):
+            walk = []
+            i = start
+            while i >= 0 and state[i] == 0:
+                state[i] = 1
+                walk.append(i)
+                i = int(waits_for[i])
+            if i >= 0 and state[i] == 1:
+                now.add(frozenset(walk[walk.index(i) :]))
+            for j in walk:
+                state[j] = 2
+        self.deadlocks += len(now - self.cycles)
+        self.cycles = now
 
 
 def to_actions(
@@ -110,10 +476,10 @@ def to_actions(
     pos: NDArray[np.int32],
     heading: NDArray[np.int64],
     nxt: NDArray[np.int32],
-) -> list[str]:
+) -> NDArray[np.int8]:
     """Turn chosen next cells into actions; keep F only where the cell is being vacated."""
     n = pos.size
-    actions = ["W"] * n
+    actions = np.full(n, W, dtype=np.int8)
     forward = np.zeros(n, dtype=bool)
     for i in range(n):
         if nxt[i] == pos[i]:
@@ -133,6 +499,22 @@ def to_actions(
             if j is not None and not forward[j]:
                 forward[i] = False
                 changed = True
-    for i in np.flatnonzero(forward).tolist():
-        actions[i] = "F"
+    actions[forward] = F
     return actions
+
+
+STEP_PLANNERS = ("epibt", "pibt", "paper")
+"""Names for ``--planner`` in lifelong mode."""
+
+
+def make_step_planner(
+    name: str, lattice: Lattice, n_agents: int, seed: int = 0, tables: DistanceTables | None = None
+) -> StepPlanner:
+    """The step planner called ``name`` (one of :data:`STEP_PLANNERS`)."""
+    if name == "epibt":
+        return EpibtPlanner(lattice, n_agents, seed=seed, tables=tables)
+    if name == "pibt":
+        return PibtPlanner(lattice, n_agents, seed=seed, tables=tables)
+    if name == "paper":
+        return PaperPlanner(lattice, n_agents, seed=seed, tables=tables)
+    raise ValueError(f"unknown step planner {name!r}; choose one of {', '.join(STEP_PLANNERS)}")

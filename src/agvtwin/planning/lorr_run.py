@@ -1,10 +1,10 @@
 """The LoRR runner: simulate a lifelong instance step by step under the 2024 rules.
 
-Each step: AGVs without a task get the nearest revealed, unassigned task (greedy, by distance
-to its first errand); the step planner chooses every AGV's action; planning that takes longer
-than the step time makes every AGV wait that step (the competition's rule, so the throughput
-is honest); errands count when an AGV stands on them at the end of the step; finished tasks
-are replaced by newly revealed ones in file order. The result is the competition's output JSON,
+Each step: the scheduler decides which AGV does which task (:mod:`agvtwin.planning.assign`);
+the step planner chooses every AGV's action; planning (both together) that takes longer than
+the step time makes every AGV wait that step (the competition's rule, so the throughput is
+honest); errands count when an AGV stands on them at the end of the step; finished tasks are
+replaced by newly revealed ones in file order. The result is the competition's output JSON,
 which :func:`agvtwin.planning.lorr_replay.replay` re-checks independently.
 """
 
@@ -16,12 +16,16 @@ from typing import Any
 
 import numpy as np
 
-from agvtwin.planning.actions import apply_action
-from agvtwin.planning.lattice import UNREACHABLE, lattice_of
-from agvtwin.planning.lifelong import DistanceCache, StepPlanner
+from agvtwin.planning.assign import Scheduler, TaskBoard
+from agvtwin.planning.lattice import lattice_of
+from agvtwin.planning.lifelong import DistanceTables, W, make_step_planner
 from agvtwin.planning.lorr import LorrInstance
 
 Progress = Callable[[int, int], None]
+_LETTERS = np.array(list("FRCW"))
+_TURN = np.array([0, 1, 3, 0], dtype=np.int64)  # heading change per action F, R, C, W
+HEADROOM = 0.6
+"""Share of the step time after which the planner stops improving (the rest is margin)."""
 
 
 def run_lorr(
@@ -29,102 +33,66 @@ def run_lorr(
     steps: int | None = None,
     step_time: float = 1.0,
     seed: int = 0,
+    planner: str = "epibt",
+    assign: str = "matching",
     progress: Progress | None = None,
 ) -> dict[str, Any]:
-    """Simulate ``steps`` steps (default: the instance's) and return the output JSON."""
+    """Simulate ``steps`` steps (default: the instance's) and return the output JSON.
+
+    Besides the competition's fields the result has ``planner``, ``assign``, ``deadlocks``
+    (cycles of AGVs that waited on each other, which only the ``paper`` planner leaves) and
+    ``escapes`` (complete plans for stuck AGVs, which only ``epibt`` makes).
+    """
     steps = instance.steps if steps is None else steps
-    graph = instance.graph
-    m = graph.shape[1]
-    lattice = lattice_of(graph)
+    lattice = lattice_of(instance.graph)
     n = instance.team_size
-    planner = StepPlanner(lattice, n, seed)
-    task_dist = DistanceCache(lattice)
-    pos = instance.starts.copy()
+    tables = DistanceTables(lattice)
+    step_planner = make_step_planner(planner, lattice, n, seed=seed, tables=tables)
+    board = TaskBoard(instance, lattice, tables)
+    scheduler = Scheduler(assign, board)
+    board.prepare()  # distance rows of the revealed tasks' errands, before any clock runs
+    vertex = lattice.vertices(instance.starts).astype(np.int32)
     heading = np.zeros(n, dtype=np.int64)
-    task_of = np.full(n, -1, dtype=np.int64)
-    progress_of: dict[int, int] = {}
-    unassigned: list[int] = list(range(instance.revealed_target))
-    revealed = len(unassigned)
-    finished_count = 0
-    paths: list[list[str]] = [[] for _ in range(n)]
-    schedule: list[list[int]] = []
-    finished: list[list[int]] = []
+    succ_f = lattice.nbr  # forward: the neighbour in the heading
+    actions = np.empty((steps, n), dtype=np.int8)
     planner_times: list[float] = []
     errors = 0
     for s in range(steps):
-        _assign_free(instance, lattice, task_dist, pos, task_of, unassigned, schedule, s)
-        targets = pos.copy()
-        busy = np.flatnonzero(task_of >= 0).tolist()
-        for i in busy:
-            t = int(task_of[i])
-            targets[i] = instance.task(t)[progress_of.get(t, 0)]
         t0 = time.perf_counter()
-        actions = planner.step(lattice.vertices(pos), heading, lattice.vertices(targets))
+        scheduler.assign(vertex, heading, s)
+        deadline = t0 + HEADROOM * step_time
+        act = step_planner.step(vertex, heading, board.goals(vertex), deadline)
         spent = time.perf_counter() - t0
         planner_times.append(spent)
         if spent > step_time:  # too late: everyone waits this step
-            actions = ["W"] * n
+            act = np.full(n, W, dtype=np.int8)
             errors += 1
-        for i, action in enumerate(actions):
-            moved = apply_action(graph, int(pos[i]), int(heading[i]), action)
-            if moved is None:
-                raise RuntimeError(f"the step planner moved AGV {i} off the floor at step {s}")
-            pos[i], heading[i] = moved
-            paths[i].append(action)
-        for i in busy:
-            t = int(task_of[i])
-            errands = instance.task(t)
-            if pos[i] == errands[progress_of.get(t, 0)]:
-                progress_of[t] = progress_of.get(t, 0) + 1
-                if progress_of[t] == errands.size:
-                    finished.append([s + 1, int(i), t])
-                    finished_count += 1
-                    task_of[i] = -1
-        while revealed - finished_count < instance.revealed_target:  # task ids go on
-            unassigned.append(revealed)
-            revealed += 1
+        moving = act == 0
+        ahead = succ_f[vertex[moving], heading[moving]]
+        if (ahead < 0).any():
+            raise RuntimeError(f"the step planner moved an AGV off the floor at step {s}")
+        vertex[moving] = ahead
+        heading = (heading + _TURN[act]) % 4
+        actions[s] = act
+        board.arrive(vertex, s)
         if progress is not None:
-            progress(s + 1, finished_count)
-    a, b = np.divmod(instance.starts, m)
-    return {
+            progress(s + 1, board.finished_count)
+    a, b = np.divmod(instance.starts, instance.graph.shape[1])
+    result: dict[str, Any] = {
         "actionModel": "MAPF_T",
         "version": "2024 LoRR",
         "teamSize": n,
-        "numTaskFinished": finished_count,
+        "numTaskFinished": board.finished_count,
         "makespan": steps,
         "numPlannerErrors": errors,
         "start": [[int(r), int(c), "E"] for r, c in zip(a, b, strict=True)],
-        "actualPaths": [",".join(p) for p in paths],
+        "actualPaths": [",".join(_LETTERS[actions[:, i]]) for i in range(n)],
         "plannerTimes": planner_times,
-        "schedule": schedule,
-        "tasksFinished": finished,
+        "schedule": board.schedule,
+        "tasksFinished": board.finished,
+        "planner": planner,
+        "assign": assign,
     }
-
-
-def _assign_free(
-    instance: LorrInstance,
-    lattice: Any,
-    task_dist: DistanceCache,
-    pos: np.ndarray,
-    task_of: np.ndarray,
-    unassigned: list[int],
-    schedule: list[list[int]],
-    s: int,
-) -> None:
-    """Give each AGV without a task the nearest unassigned task (by its first errand)."""
-    free = np.flatnonzero(task_of < 0)
-    if not free.size or not unassigned:
-        return
-    firsts = [int(lattice.vertex_of_zone[instance.task(t)[0]]) for t in unassigned]
-    costs = np.stack([task_dist.row(f)[lattice.vertices(pos[free])] for f in firsts])
-    taken = np.zeros(len(unassigned), dtype=bool)
-    for k, agent in enumerate(free):
-        column = np.where(taken | (costs[:, k] >= UNREACHABLE), np.iinfo(np.int32).max, costs[:, k])
-        best = int(np.argmin(column))
-        if column[best] == np.iinfo(np.int32).max:  # nothing left that this AGV can reach
-            continue
-        taken[best] = True
-        task_of[agent] = unassigned[best]
-        schedule.append([s, int(agent), unassigned[best]])
-    for idx in sorted(np.flatnonzero(taken).tolist(), reverse=True):
-        unassigned.pop(idx)
+    result["deadlocks"] = step_planner.deadlocks
+    result["escapes"] = step_planner.escapes
+    return result

@@ -1,0 +1,143 @@
+"""EPIBT's operations and step kernel, guidance tables, and escapes."""
+
+import itertools
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from agvtwin.planning import epibt
+from agvtwin.planning.escape import plan_escape
+from agvtwin.planning.guidance import STEP, lane_costs
+from agvtwin.planning.lattice import (
+    lattice_of,
+    rotation_distances,
+    weighted_rotation_distances,
+)
+from agvtwin.planning.lifelong import EpibtPlanner, Goals
+from tests.planning.conftest import floor
+
+LETTERS = "FRCW"
+
+
+def test_the_pool_keeps_one_operation_per_footprint_and_starts_with_all_wait() -> None:
+    ops = epibt.operations(epibt.MAPF_T, 3)
+    names = ["".join(LETTERS[a] for a in row) for row in ops]
+    assert names[0] == "WWW" and len(names) == len(set(names)) == 31
+    assert "RCW" not in names and "WWW" in names  # RC is a wait
+    assert "CWW" in names and "WWC" not in names  # same cells: the one that acts first
+    assert "FFR" in names and "FFW" in names  # same cells, but another heading at the end
+    assert len(epibt.operations(epibt.MAPF, 2)) == 25  # every pair of moves differs
+
+
+def test_carrying_an_operation_one_step_on_appends_a_wait() -> None:
+    lat = lattice_of(floor(["...."]))
+    model = epibt.mapf_t_model(lat)
+    ops = epibt.operations(epibt.MAPF_T, 3)
+    names = ["".join(LETTERS[a] for a in row) for row in ops]
+    shift = epibt.shift_table(model, ops)
+    assert names[shift[names.index("FFR")]] == "FRW"
+    assert names[shift[names.index("RFF")]] == "FFW"
+    assert names[shift[names.index("WWC")]] == "CWW" if "WWC" in names else True
+    assert shift[0] == 0
+
+
+def test_an_edge_has_one_id_from_both_ends() -> None:
+    lat = lattice_of(floor(["..", ".."]))
+    model = epibt.mapf_t_model(lat)
+    east_from_0 = model.edge[4 * 0 + 0, 0]
+    west_from_1 = model.edge[4 * 1 + 2, 0]
+    assert east_from_0 == west_from_1 >= 0
+    assert model.succ[4 * 1 + 0, 0] == -1  # forward off the floor
+
+
+def _conflict_free(before: np.ndarray, after: np.ndarray) -> bool:
+    if np.unique(after).size != after.size:
+        return False
+    moved = {(int(a), int(b)) for a, b in zip(before, after, strict=True) if a != b}
+    return not any((b, a) in moved for a, b in moved)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.integers(1, 12),
+    model=st.sampled_from([epibt.MAPF_T, epibt.MAPF]),
+)
+def test_every_step_is_conflict_free_and_stays_on_the_floor(seed: int, n: int, model: str) -> None:
+    rng = np.random.default_rng(seed)
+    free = rng.random((6, 7)) > 0.25
+    free[0, :] = True  # keep enough room
+    layout = ["".join("." if f else "#" for f in row) for row in free]
+    lat = lattice_of(floor(layout))
+    n = min(n, lat.n_vertices)
+    planner = EpibtPlanner(lat, n, model=model, depth=3, seed=seed, think=0.01)
+    vertex = rng.choice(lat.n_vertices, n, replace=False).astype(np.int32)
+    heading = rng.integers(0, 4, n).astype(np.int64)
+    for _ in range(15):
+        targets = rng.choice(lat.n_vertices, n).astype(np.int32)
+        act = planner.step(vertex, heading, Goals.only(targets))
+        state = planner.model.states(vertex, heading)
+        nxt = planner.model.succ[state, act]
+        assert (nxt >= 0).all()
+        after = planner.model.cell[nxt]
+        assert _conflict_free(vertex, after)
+        vertex = after.astype(np.int32)
+        if model == epibt.MAPF_T:
+            heading = planner.model.heading[nxt].astype(np.int64)
+
+
+def test_an_agv_turns_round_for_a_target_behind_it() -> None:
+    lat = lattice_of(floor(["....."]))
+    planner = EpibtPlanner(lat, 1, lanes=None)
+    act = planner.step(np.array([2], np.int32), np.zeros(1, np.int64), Goals.only(np.array([0])))
+    assert LETTERS[act[0]] in "RC"
+
+
+def test_an_agv_arrives_facing_the_way_to_its_next_errand() -> None:
+    # target one cell east, next errand south of it: the last step of the way should not
+    # need a turn afterwards, so it reaches the target and then turns at most once
+    lat = lattice_of(floor(["...", "..."]))
+    planner = EpibtPlanner(lat, 1, lanes=None)
+    goals = Goals(np.array([1], np.int32), np.array([4], np.int32), np.zeros(1, np.int64))
+    act = planner.step(np.array([0], np.int32), np.zeros(1, np.int64), goals)
+    assert LETTERS[act[0]] == "F"
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_unit_weights_give_the_plain_rotation_distances(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    free = rng.random((5, 6)) > 0.3
+    lat = lattice_of(floor(["".join("." if f else "#" for f in row) for row in free]))
+    if not lat.n_vertices:
+        return
+    goal = int(rng.integers(lat.n_vertices))
+    ones = np.ones((lat.n_vertices, 4), dtype=np.int32)
+    plain = rotation_distances(lat.nbr, goal)
+    assert np.array_equal(weighted_rotation_distances(lat.nbr, goal, ones, 1), plain)
+
+
+def test_lanes_make_a_row_one_way_without_closing_it() -> None:
+    lat = lattice_of(floor(["....", "...."]))
+    cost = lane_costs(lat, 4, against=5)
+    east, west = 0, 2
+    assert cost[0, east] == STEP and cost[0, west] == 5  # row 0 runs east
+    assert cost[4, west] == STEP and cost[4, east] == 5  # row 1 runs west
+    d = weighted_rotation_distances(lat.nbr, 0, cost, STEP)
+    assert d[4 * 3 + west] < 10**6  # against the lane is dearer, never impossible
+
+
+def test_an_escape_takes_an_agv_past_one_coming_head_on_in_a_corridor() -> None:
+    lat = lattice_of(floor(["#.#####", "......."]))
+    at = lambda a, b: int(lat.vertex_of_zone[a * 7 + b])  # noqa: E731
+    vertices = np.array([at(1, 2), at(1, 3)], dtype=np.int32)
+    out = plan_escape(lat, vertices, 0, at(1, 6))
+    assert out is not None
+    configs = lat.vertices(lat.zones(out.configs))
+    assert configs[0].tolist() == vertices[out.agents].tolist()
+    row = int(np.flatnonzero(out.agents == 0)[0])
+    assert configs[-1, row] == out.target != vertices[0]
+    for before, after in itertools.pairwise(configs):
+        assert _conflict_free(before, after)
+        assert all(a == b or b in lat.nbr[a] for a, b in zip(before, after, strict=True))
