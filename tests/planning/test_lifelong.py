@@ -2,12 +2,16 @@
 fleet keeps moving on floors where naive PIBT livelocks."""
 
 import json
+import tempfile
+from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from agvtwin.planning.lattice import lattice_of, rotation_distances
-from agvtwin.planning.lifelong import Goals, PibtPlanner, to_actions
+from agvtwin.planning.lifelong import EpibtPlanner, Goals, PibtPlanner, to_actions
 from agvtwin.planning.lorr import read_lorr
 from agvtwin.planning.lorr_replay import replay
 from agvtwin.planning.lorr_run import run_lorr
@@ -131,3 +135,25 @@ def test_rotation_distances_count_turns_and_moves() -> None:
     assert d[4 * 0 + west] == 5  # turn round (two turns), then three moves
     assert d[4 * 0 + north] == 4  # one turn, three moves
     assert d[4 * 3 + south] == 0  # at the goal any heading will do
+
+
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_crowded_runs_with_frequent_escapes_replay_without_a_conflict(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    free = rng.random((6, 8)) > 0.2
+    free[0, :] = free[:, 0] = True  # one connected frame
+    layout = ["".join("." if f else "#" for f in row) for row in free]
+    cells = [(a, b) for a in range(6) for b in range(8) if free[a, b]]
+    picks = rng.permutation(len(cells))
+    agents = [cells[k] for k in picks[: len(cells) // 2]]
+    tasks = [[cells[int(k)] for k in rng.choice(len(cells), 2)] for _ in range(30)]
+    old = EpibtPlanner.STALL
+    EpibtPlanner.STALL = 3  # escapes all the time: their regions must never be entered
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            inst = read_lorr(lorr_files(Path(tmp), layout, agents, tasks), steps=60)
+            result = run_lorr(inst, seed=seed)
+    finally:
+        EpibtPlanner.STALL = old
+    assert replay(inst, result, require_steps=60).num_finished == result["numTaskFinished"]

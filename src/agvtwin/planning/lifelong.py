@@ -241,9 +241,13 @@ class EpibtPlanner:
         after_slot[more] = self.tables.slots(goals.after[more])
         slot = self.tables.slots(targets)  # second: these rows must be there, whatever the pool
         to_go = self.tables.rows[slot, states if self.tables.turning else vertices]
+        running = self.escape
+        escape, blocked = self._escape(vertices, targets)
+        started = escape is not None and escape is not running
         # Last step's operations, one step on, still fit together: start from them when the
-        # fleet did what was planned (else, e.g. after a late step, from everyone waiting).
-        if self.expected is not None and np.array_equal(states, self.expected):
+        # fleet did what was planned (else, e.g. after a late step, or when an escape has just
+        # closed its region, from everyone waiting, which always fits).
+        if not started and self.expected is not None and np.array_equal(states, self.expected):
             self.desire = self.shift[self.desire]
         else:
             self.desire[:] = 0
@@ -252,7 +256,6 @@ class EpibtPlanner:
             self.tables.rows, self.tables.turning, slot, after_slot, self.desire, self.cand,
             self.n_cand,
         )  # fmt: skip
-        escape, blocked = self._escape(vertices, targets)
         if escape is not None:  # its AGVs follow their plan; nobody else enters its region
             self.n_cand[escape.agents] = 0
             self.desire[escape.agents] = 0
