@@ -141,3 +141,23 @@ def test_an_escape_takes_an_agv_past_one_coming_head_on_in_a_corridor() -> None:
     for before, after in itertools.pairwise(configs):
         assert _conflict_free(before, after)
         assert all(a == b or b in lat.nbr[a] for a, b in zip(before, after, strict=True))
+
+
+def test_an_escape_repeats_a_step_that_was_not_carried_out() -> None:
+    lat = lattice_of(floor(["#.#####", "......."]))
+    at = lambda a, b: int(lat.vertex_of_zone[a * 7 + b])  # noqa: E731
+    vertices = np.array([at(1, 2), at(1, 3)], dtype=np.int32)
+    out = plan_escape(lat, vertices, 0, at(1, 6))
+    assert out is not None
+    headings = np.zeros(2, dtype=np.int64)
+    # walk the plan until some AGV moves, then pretend that step was late (nobody moved)
+    for _ in range(20):
+        before = out.cursor
+        act = out.actions(lat.nbr, vertices, headings)
+        if out.cursor > before:
+            break
+        for k, agent in enumerate(out.agents.tolist()):
+            headings[agent] = (headings[agent] + {0: 0, 1: 1, 2: 3, 3: 0}[int(act[k])]) % 4
+    moving = out.cursor
+    again = out.actions(lat.nbr, vertices, headings)  # the same positions as before
+    assert out.cursor == moving and (again == act).all()

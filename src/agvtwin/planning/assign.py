@@ -63,11 +63,15 @@ class TaskBoard:
 
     def prepare(self) -> None:
         """Compute the distance rows of the revealed tasks' errands ahead (the competition's
-        preprocessing), as far as the pool holds them."""
+        preprocessing), first errands first, as far as the pool holds them."""
         room = self.tables.rows.shape[0]
         errands = [self.errands(t)[0] for t in self.unassigned]
-        cells = np.unique(np.concatenate(errands)) if errands else np.empty(0, np.int32)
-        self.tables.slots(cells[:room].astype(np.int32))
+        if not errands:
+            return
+        firsts = np.unique([e[0] for e in errands])
+        others = np.setdiff1d(np.unique(np.concatenate(errands)), firsts)
+        cells = np.concatenate([firsts, others])[:room]
+        self.tables.slots(cells.astype(np.int32))
 
     @property
     def finished_count(self) -> int:

@@ -68,6 +68,13 @@ class Escape:
         move forward together. 4-neighbour model (actions E S W N and 4 for waiting): the
         plan step itself."""
         here = vertices[self.agents]
+        if not np.array_equal(here, self.configs[self.cursor - 1]):
+            # the last step was not carried out (a late step: everyone waited): go back one
+            if self.cursor >= 2 and np.array_equal(here, self.configs[self.cursor - 2]):
+                self.cursor -= 1
+            else:  # off the plan: give it up, the step planner takes over again
+                self.cursor = len(self.configs)
+                return np.full(self.agents.size, W if turning else 4, dtype=np.int8)
         nxt = self.configs[self.cursor]
         moving = np.flatnonzero(nxt != here)
         out = np.full(self.agents.size, W if turning else 4, dtype=np.int8)
