@@ -161,3 +161,20 @@ def test_an_escape_repeats_a_step_that_was_not_carried_out() -> None:
     moving = out.cursor
     again = out.actions(lat.nbr, vertices, headings)  # the same positions as before
     assert out.cursor == moving and (again == act).all()
+
+
+def test_an_idle_agv_makes_way_for_a_busy_one() -> None:
+    lat = lattice_of(floor(["#.###", "....."]))
+    at = lambda a, b: int(lat.vertex_of_zone[a * 5 + b])  # noqa: E731
+    planner = EpibtPlanner(lat, 2)
+    vertex = np.array([at(1, 0), at(1, 2)], dtype=np.int32)  # AGV 1 idles in the way
+    heading = np.zeros(2, dtype=np.int64)
+    for _ in range(120):  # the window cannot see the bay behind: an escape must do it
+        goals = Goals.only(np.array([at(1, 4), vertex[1]], dtype=np.int32))
+        act = planner.step(vertex, heading, goals)
+        nxt = planner.model.succ[planner.model.states(vertex, heading), act]
+        vertex = planner.model.cell[nxt].astype(np.int32)
+        heading = planner.model.heading[nxt].astype(np.int64)
+        if vertex[0] == at(1, 4):
+            break
+    assert vertex[0] == at(1, 4) and planner.escapes >= 1

@@ -28,7 +28,7 @@ region stays local: freezing the whole floor for one AGV would cost the fleet mo
 REACH = 8
 """How far along its shortest path an escape takes the stuck AGV (at most)."""
 TIME_LIMIT = 0.25
-"""Seconds all LaCAM attempts of one escape may take together."""
+"""Seconds all LaCAM attempts of one escape may take together (at most)."""
 IMPROVE = 0.02
 """Seconds LaCAM* may shorten its first plan (a short escape frees the region sooner)."""
 F, R, C, W = range(4)
@@ -102,6 +102,7 @@ def plan_escape(
     target: int,
     seed: int = 0,
     targets: NDArray[np.int32] | None = None,
+    time_limit: float = TIME_LIMIT,
 ) -> Escape | None:
     """An escape for AGV ``stuck`` towards ``target`` (to at most :data:`REACH` vertices
     along its shortest path), or None when none is found.
@@ -121,7 +122,7 @@ def plan_escape(
     near = _multi_source(nbr, path)  # hops from the path
     agent_at = np.full(v_count, -1, dtype=np.int64)
     agent_at[vertices] = np.arange(vertices.size)
-    deadline = time.perf_counter() + TIME_LIMIT
+    deadline = time.perf_counter() + min(time_limit, TIME_LIMIT)
     for margin in MARGINS:
         region = np.flatnonzero(near <= margin).astype(np.int32)
         group = agent_at[region]

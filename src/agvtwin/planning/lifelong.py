@@ -242,7 +242,7 @@ class EpibtPlanner:
         slot = self.tables.slots(targets)  # second: these rows must be there, whatever the pool
         to_go = self.tables.rows[slot, states if self.tables.turning else vertices]
         running = self.escape
-        escape, blocked = self._escape(vertices, targets)
+        escape, blocked = self._escape(vertices, targets, deadline)
         started = escape is not None and escape is not running
         # Last step's operations, one step on, still fit together: start from them when the
         # fleet did what was planned (else, e.g. after a late step, or when an escape has just
@@ -260,6 +260,7 @@ class EpibtPlanner:
             self.n_cand[escape.agents] = 0
             self.desire[escape.agents] = 0
         key = to_go.astype(np.float64) + goals.rest + self.tie
+        key[targets == vertices] = np.inf  # idle AGVs decide last: they make way for the others
         order = np.argsort(key, kind="stable").astype(np.int32)
         # Sweep again while AGVs still find better operations and time is left: each sweep
         # lets every AGV take a better operation now that the others have settled.
@@ -284,7 +285,7 @@ class EpibtPlanner:
         return out
 
     def _escape(
-        self, vertices: NDArray[np.int32], targets: NDArray[np.int32]
+        self, vertices: NDArray[np.int32], targets: NDArray[np.int32], deadline: float | None
     ) -> tuple[Escape | None, NDArray[np.int32]]:
         """The escape running this step (starting one for the AGV stuck longest, if any has
         been for :attr:`STALL` steps), and the vertices it keeps the others out of."""
@@ -297,8 +298,15 @@ class EpibtPlanner:
             waiting = np.where(vertices != targets, self.still, -1)
             worst = int(np.argmax(waiting)) if waiting.size else 0
             if waiting.size and waiting[worst] >= self.STALL:
+                left = self.think if deadline is None else deadline - time.perf_counter()
                 self.escape = plan_escape(
-                    self.lattice, vertices, worst, int(targets[worst]), self.seed, targets
+                    self.lattice,
+                    vertices,
+                    worst,
+                    int(targets[worst]),
+                    self.seed,
+                    targets,
+                    time_limit=max(0.0, left / 2),  # half of what is left: the fleet needs the rest
                 )
                 self.still[worst] = 0  # found or not: not again before another STALL steps
                 if self.escape is not None:
