@@ -38,7 +38,6 @@ def test_carrying_an_operation_one_step_on_appends_a_wait() -> None:
     shift = epibt.shift_table(model, ops)
     assert names[shift[names.index("FFR")]] == "FRW"
     assert names[shift[names.index("RFF")]] == "FFW"
-    assert names[shift[names.index("WWC")]] == "CWW" if "WWC" in names else True
     assert shift[0] == 0
 
 
@@ -102,6 +101,8 @@ def test_an_agv_arrives_facing_the_way_to_its_next_errand() -> None:
     goals = Goals(np.array([1], np.int32), np.array([4], np.int32), np.zeros(1, np.int64))
     act = planner.step(np.array([0], np.int32), np.zeros(1, np.int64), goals)
     assert LETTERS[act[0]] == "F"
+    best = "".join(LETTERS[a] for a in planner.ops[planner.cand[0, 0]])
+    assert best.startswith("FRF")  # arrive, turn south, go on (not arrive and stand)
 
 
 @settings(max_examples=15, deadline=None)

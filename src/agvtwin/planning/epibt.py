@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from agvtwin.planning.lattice import Lattice
+from agvtwin.planning.lattice import UNREACHABLE, Lattice
 
 MAPF_T = "mapf_t"
 MAPF = "mapf"
@@ -151,7 +151,7 @@ def _h(
     if exact:
         return int(dist[s])
     here = int(dist[v])
-    if here == 0 or heading < 0 or here >= (1 << 29):
+    if here == 0 or heading < 0 or here >= UNREACHABLE:
         return here
     best = 2
     for k in range(4):

@@ -191,12 +191,11 @@ class EpibtPlanner:
         self.tables = tables if tables is not None else DistanceTables(lattice)
         v = lattice.n_vertices
         if self.turning and 16 * v * v <= TABLE_BYTES:  # every target's turning row fits
+            costs = None
             if lanes is not None:
                 lane_width = width if width is not None else _width(lattice)
                 costs = guidance.lane_costs(lattice, lane_width, lanes)
-            self.tables = DistanceTables(
-                lattice, turning=True, forward_cost=costs if lanes is not None else None
-            )
+            self.tables = DistanceTables(lattice, turning=True, forward_cost=costs)
             self.tables.slots(np.arange(v, dtype=np.int32))  # all of them, before any clock
         self.think, self.budget, self.seed = think, budget, seed
         self.tie = np.random.default_rng(seed).random(n_agents)
@@ -317,7 +316,7 @@ class EpibtPlanner:
 
 
 def _width(lattice: Lattice) -> int:
-    """The zone grid's width, recovered from the east neighbours (1 for a single column)."""
+    """The zone grid's width, recovered from a south neighbour (1 when there is none)."""
     v = np.flatnonzero(lattice.nbr[:, 1] >= 0)
     if not v.size:
         return 1
