@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agvtwin.planning.lorr import read_lorr
+from agvtwin.planning.lorr import LorrInstance
 from agvtwin.planning.lorr_replay import replay
 from agvtwin.planning.lorr_run import run_lorr
 
@@ -61,16 +61,14 @@ def instances(shared: Path, large: bool) -> list[Path]:
 
 
 def run_instance(
-    path: Path,
+    inst: LorrInstance,
     planner: str,
     assign: str,
-    steps: int | None,
     step_time: float,
     seed: int,
     progress: Callable[[int, int], None] | None = None,
 ) -> LorrRun:
     """Run one instance and check the result by replay."""
-    inst = read_lorr(path, steps=steps)
     t0 = time.perf_counter()
     result = run_lorr(
         inst, step_time=step_time, seed=seed, planner=planner, assign=assign, progress=progress

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.progress import Progress, TaskID, TextColumn
+from rich.progress import Progress, TextColumn
 from rich.table import Table
 
 from agvtwin.bench import lorr as bench_lorr
@@ -17,10 +17,12 @@ from agvtwin.bench.data import shared_dir
 from agvtwin.bench.floor import GOAL_RATIO, as_rows, run_floor_bench
 from agvtwin.bench.machine import describe_machine, machine_info
 from agvtwin.cli.output import console as make_console
+from agvtwin.cli.output import step_progress
 from agvtwin.errors import ExportError, ParameterError
 from agvtwin.planning import PLANNERS
 from agvtwin.planning.assign import ASSIGNERS
 from agvtwin.planning.lifelong import STEP_PLANNERS
+from agvtwin.planning.lorr import read_lorr
 
 app = typer.Typer(
     help="Measure speed and quality on public maps and benchmarks (../shared by default, or "
@@ -235,18 +237,16 @@ def lorr_bench(
     console = make_console()
     console.print(f"machine: {describe_machine()}")
     runs: list[bench_lorr.LorrRun] = []
-    with Progress(*Progress.get_default_columns(), TextColumn("{task.fields[now]}"),
-                  console=console) as progress:  # fmt: skip
-        for path in paths:
-            for name in chosen:
-                task = progress.add_task(f"{path.stem} {name}", total=None, now="")
-
-                def show(s: int, f: int, task: TaskID = task) -> None:
-                    progress.update(task, completed=s, now=f"{f} tasks")
-
-                run = bench_lorr.run_instance(path, name, assign, steps, step_time, seed, show)
-                progress.update(task, total=run.steps, completed=run.steps)
-                runs.append(run)
+    for path in paths:
+        inst = read_lorr(path, steps=steps)
+        for name in chosen:
+            description = f"{inst.name} {name}, {inst.team_size} AGVs"
+            with step_progress(console, description, inst.steps) as update:
+                runs.append(
+                    bench_lorr.run_instance(
+                        inst, name, assign, step_time, seed, lambda s, f: update(s, f"{f} tasks")
+                    )
+                )
     table = Table(
         title=f"agvtwin bench lorr ({step_time:g} s per step, {assign} assignment; late: steps "
         "over budget, when every AGV waited)"

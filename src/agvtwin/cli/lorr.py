@@ -8,10 +8,10 @@ from typing import Annotated
 
 import numpy as np
 import typer
-from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from agvtwin.cli.output import console as make_console
+from agvtwin.cli.output import step_progress
 from agvtwin.errors import ParameterError
 from agvtwin.planning.assign import ASSIGNERS
 from agvtwin.planning.lifelong import STEP_PLANNERS
@@ -71,24 +71,15 @@ def lorr_command(
         raise ParameterError(f"unknown --assign {assign!r}; choose {', '.join(ASSIGNERS)}")
     instance = read_lorr(instance_path, steps=steps)
     console = make_console()
-    with Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        TextColumn("{task.fields[done]}"),
-        TimeRemainingColumn(),
-        console=console,
-        transient=True,
-    ) as bar:
-        task = bar.add_task(
-            f"{instance.name}, {instance.team_size} AGVs", total=instance.steps, done=""
-        )
+    description = f"{instance.name}, {instance.team_size} AGVs"
+    with step_progress(console, description, instance.steps) as update:
         result = run_lorr(
             instance,
             step_time=step_time,
             seed=seed,
             planner=planner,
             assign=assign,
-            progress=lambda s, f: bar.update(task, completed=s, done=f"{f} tasks"),
+            progress=lambda s, f: update(s, f"{f} tasks"),
         )
     checked = replay(instance, result)  # the independent validator: raises on any violation
     if out is not None:
