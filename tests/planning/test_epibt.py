@@ -93,6 +93,21 @@ def test_an_agv_turns_round_for_a_target_behind_it() -> None:
     assert LETTERS[act[0]] in "RC"
 
 
+def test_an_agv_blocked_by_a_queue_moves_aside_instead_of_waiting_behind_it() -> None:
+    # AGV 0 wants east along the top row, where AGV 1 stands facing a wall (it cannot be
+    # pushed on); restless, AGV 0 takes an operation that moves it, through the bottom row
+    lat = lattice_of(floor(["...", "..."]))
+    planner = EpibtPlanner(lat, 2, lanes=None)
+    vertex = np.array([0, 2], dtype=np.int32)
+    heading = np.array([0, 3], dtype=np.int64)  # AGV 1 faces north, off the floor
+    goals = Goals.only(np.array([2, 2], dtype=np.int32))
+    planner.step(vertex, heading, goals)
+    chosen = "".join(LETTERS[a] for a in planner.ops[planner.desire[0]])
+    assert "F" in chosen
+    assert all("F" in "".join(LETTERS[a] for a in planner.ops[k])
+               for k in planner.cand[0, : planner.n_cand[0]])  # fmt: skip
+
+
 def test_an_agv_arrives_facing_the_way_to_its_next_errand() -> None:
     # target one cell east, next errand south of it: the last step of the way should not
     # need a turn afterwards, so it reaches the target and then turns at most once

@@ -180,6 +180,8 @@ def score_operations(
     keep: NDArray[np.int32],
     cand: NDArray[np.int16],
     n_cand: NDArray[np.int32],
+    moving: NDArray[np.bool_],
+    must_move: NDArray[np.bool_],
 ) -> None:
     """Each AGV's feasible operations, best first, into ``cand[i, :n_cand[i]]``.
 
@@ -189,7 +191,8 @@ def score_operations(
     ends to the next errand (so that an AGV arrives facing its way on); any other ``D * h(end)
     + sum of h over its steps``, so that progress counts most at the end and earlier progress
     breaks ties. Operation ``keep[i]`` (last step's plan) wins ties, so that AGVs do not
-    waver between equal choices.
+    waver between equal choices. An AGV with ``must_move[i]`` only gets the operations that
+    are ``moving``.
     """
     n, depth = state.size, ops.shape[1]
     scores = np.empty(ops.shape[0], dtype=np.int64)
@@ -198,6 +201,8 @@ def score_operations(
         nxt = tables[after_slot[i]] if after_slot[i] >= 0 else dist
         count = 0
         for k in range(ops.shape[0]):
+            if must_move[i] and not moving[k]:
+                continue
             s = state[i]
             total = 0
             arrived = -1

@@ -31,6 +31,10 @@ TIME_LIMIT = 0.25
 """Seconds all LaCAM attempts of one escape may take together (at most)."""
 IMPROVE = 0.02
 """Seconds LaCAM* may shorten its first plan (a short escape frees the region sooner)."""
+MAX_GROUP = 8
+"""At most this many AGVs in an escape: more around one stuck AGV is congestion, not a
+corridor or a dead end, and freezing their region costs the fleet more than it gains
+(RANDOM-03, 400 AGVs: 4 escapes of crowded regions took throughput from 2.1 to 1.4)."""
 F, R, C, W = range(4)
 
 
@@ -127,6 +131,8 @@ def plan_escape(
         region = np.flatnonzero(near <= margin).astype(np.int32)
         group = agent_at[region]
         group = np.sort(group[group >= 0])
+        if group.size > MAX_GROUP:
+            return None
         sub, local = _sublattice(nbr, region)
         choices = [_stay_goals(vertices, group, stuck, target, agent_at)]
         if targets is not None:

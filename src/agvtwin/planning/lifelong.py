@@ -162,13 +162,19 @@ class EpibtPlanner:
     to go on its task (to its target plus ``rest``) decides first, so that tasks about to
     finish do. Distances are over (vertex, heading) and, with ``lanes``, on soft one-way
     lanes (:mod:`agvtwin.planning.guidance`), which keeps streams from meeting head-on. An
-    AGV with a target that has not moved for :attr:`STALL` steps gets an escape
+    AGV with a target only chooses among operations that move it (:attr:`RESTLESS`). An AGV
+    that has not got nearer its target for :attr:`STALL` steps gets an escape
     (:mod:`agvtwin.planning.escape`): a complete plan for it and its neighbours.
     """
 
     name = "epibt"
     STALL = 32
-    """Steps an AGV with a target may stand still before an escape is planned for it."""
+    """Steps an AGV with a target may go without getting nearer before an escape is planned."""
+    RESTLESS = True
+    """An AGV with a target takes the best operation that moves it forward at least once, even
+    away from its target, and waits only when none fits (as the LoRR 2024 winner's pool
+    does). AGVs that wait for the best way to open jam: on RANDOM-03 (400 AGVs) the fleet
+    locked up by step 600 (1.2 tasks per step); restless, it flows (2.1)."""
 
     def __init__(
         self,
@@ -187,6 +193,9 @@ class EpibtPlanner:
         self.turning = model == epibt.MAPF_T
         self.model = (epibt.mapf_t_model if self.turning else epibt.mapf_model)(lattice)
         self.ops = epibt.operations(model, depth)
+        self.moving = (self.ops != self.model.wait).any(axis=1)  # 4-neighbour: any move
+        if self.turning:
+            self.moving = (self.ops == F).any(axis=1)  # MAPF_T: a forward move, not just turns
         self.shift = epibt.shift_table(self.model, self.ops)
         self.tables = tables if tables is not None else DistanceTables(lattice)
         v = lattice.n_vertices
@@ -206,7 +215,8 @@ class EpibtPlanner:
         self.used_pos = np.full(v * depth, -1, dtype=np.int32)
         self.used_edge = np.full(2 * v * depth, -1, dtype=np.int32)
         self.still = np.zeros(n_agents, dtype=np.int64)
-        self.last_vertex = np.full(n_agents, -1, dtype=np.int64)
+        self.last_target = np.full(n_agents, -1, dtype=np.int64)
+        self.best = np.zeros(n_agents, dtype=np.int64)
         self.escape: Escape | None = None
         self.escapes = 0
         self.deadlocks = 0
@@ -218,6 +228,7 @@ class EpibtPlanner:
         epibt.score_operations(
             m.succ, m.cell, m.heading, self.lattice.nbr, self.ops, none, none,
             self.tables.rows, self.tables.turning, none, none, none, self.cand[:0], none,
+            self.moving, none.astype(np.bool_),
         )  # fmt: skip
         epibt.epibt_sweeps(
             m.succ, m.cell, m.edge, self.ops, none, self.cand[:0], none, none, none,
@@ -241,7 +252,7 @@ class EpibtPlanner:
         slot = self.tables.slots(targets)  # second: these rows must be there, whatever the pool
         to_go = self.tables.rows[slot, states if self.tables.turning else vertices]
         running = self.escape
-        escape, blocked = self._escape(vertices, targets, deadline)
+        escape, blocked = self._escape(vertices, targets, to_go, deadline)
         started = escape is not None and escape is not running
         # Last step's operations, one step on, still fit together: start from them when the
         # fleet did what was planned (else, e.g. after a late step, or when an escape has just
@@ -253,7 +264,7 @@ class EpibtPlanner:
         epibt.score_operations(
             m.succ, m.cell, m.heading, self.lattice.nbr, self.ops, states, targets,
             self.tables.rows, self.tables.turning, slot, after_slot, self.desire, self.cand,
-            self.n_cand,
+            self.n_cand, self.moving, (targets != vertices) & self.RESTLESS,
         )  # fmt: skip
         if escape is not None:  # its AGVs follow their plan; nobody else enters its region
             self.n_cand[escape.agents] = 0
@@ -284,13 +295,22 @@ class EpibtPlanner:
         return out
 
     def _escape(
-        self, vertices: NDArray[np.int32], targets: NDArray[np.int32], deadline: float | None
+        self,
+        vertices: NDArray[np.int32],
+        targets: NDArray[np.int32],
+        to_go: NDArray[np.int32],
+        deadline: float | None,
     ) -> tuple[Escape | None, NDArray[np.int32]]:
         """The escape running this step (starting one for the AGV stuck longest, if any has
-        been for :attr:`STALL` steps), and the vertices it keeps the others out of."""
-        moved = vertices != self.last_vertex
-        self.still = np.where(moved, 0, self.still + 1)
-        self.last_vertex = vertices.astype(np.int64)
+        been for :attr:`STALL` steps), and the vertices it keeps the others out of.
+
+        Stuck means no progress, not no motion: an AGV that shuttles back and forth without
+        ever getting nearer its target than it has been is as stuck as one that stands still.
+        """
+        progress = (targets != self.last_target) | (to_go < self.best)
+        self.best = np.where(progress, to_go, self.best)
+        self.still = np.where(progress, 0, self.still + 1)
+        self.last_target = targets.astype(np.int64)
         if self.escape is not None and self.escape.done(vertices):
             self.escape = None
         if self.escape is None:
