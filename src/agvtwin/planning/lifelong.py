@@ -184,7 +184,7 @@ class EpibtPlanner:
         depth: int = 4,
         seed: int = 0,
         tables: DistanceTables | None = None,
-        think: float = 0.3,
+        think: float = 0.5,
         budget: int = 3000,
         lanes: int | None = 5,
         width: int | None = None,
