@@ -1,6 +1,7 @@
 """EPIBT's operations and step kernel, guidance tables, and escapes."""
 
 import itertools
+import time
 
 import numpy as np
 from hypothesis import given, settings
@@ -106,6 +107,20 @@ def test_an_agv_blocked_by_a_queue_moves_aside_instead_of_waiting_behind_it() ->
     assert "F" in chosen
     assert all("F" in "".join(LETTERS[a] for a in planner.ops[k])
                for k in planner.cand[0, : planner.n_cand[0]])  # fmt: skip
+
+
+def test_a_step_past_its_deadline_stops_sweeping_and_still_fits_together() -> None:
+    # the clock is read inside a sweep: with the deadline gone, nobody is improved and every
+    # AGV keeps the operation it came with (all-wait on the first step), which always fits
+    lat = lattice_of(floor(["......", "......"]))
+    planner = EpibtPlanner(lat, 3, lanes=None)
+    vertex = np.array([0, 1, 2], dtype=np.int32)
+    goals = Goals.only(np.array([11, 10, 9], dtype=np.int32))
+    heading = np.zeros(3, dtype=np.int64)
+    late = planner.step(vertex, heading, goals, deadline=time.perf_counter() - 1.0)
+    assert [LETTERS[a] for a in late] == ["W", "W", "W"]
+    on_time = planner.step(vertex, heading, goals)
+    assert any(LETTERS[a] != "W" for a in on_time)
 
 
 def test_an_agv_arrives_facing_the_way_to_its_next_errand() -> None:

@@ -19,10 +19,11 @@ An :class:`ActionModel` holds the successor table; :func:`operations` the operat
 from __future__ import annotations
 
 import itertools
+import time
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, objmode
 from numpy.typing import NDArray
 
 from agvtwin.planning.lattice import UNREACHABLE, Lattice
@@ -30,6 +31,8 @@ from agvtwin.planning.lattice import UNREACHABLE, Lattice
 MAPF_T = "mapf_t"
 MAPF = "mapf"
 _STEP = ((0, 1), (1, 0), (0, -1), (-1, 0))  # (d_row, d_col) per heading E, S, W, N
+CLOCK_EVERY = 16
+"""AGVs between two readings of the clock in a sweep (a reading costs about 0.5 us)."""
 ARRIVAL = -(1 << 40)
 """Score of an operation that reaches the target (plus its depth: sooner is better)."""
 
@@ -367,9 +370,14 @@ def epibt_sweeps(
     sweeps: int,
     budget: int,
     blocked: NDArray[np.int32],
+    deadline: float,
 ) -> int:
     """Improve every AGV's operation in priority order, ``sweeps`` times; return how many
-    AGVs changed operation in the last sweep (0: nothing more to gain by sweeping).
+    AGVs changed operation in the last sweep (0: nothing more to gain by sweeping), or -1 when
+    ``deadline`` (a ``time.perf_counter`` value) came first: the AGVs not reached keep the
+    operation they came with, so the result fits together all the same. On a jammed floor
+    with 10,000 AGVs one sweep can take seconds, so the clock is read every
+    :data:`CLOCK_EVERY` AGVs, not only between sweeps.
 
     ``desire`` holds an operation per AGV that is mutually conflict-free on entry and is so
     again on exit; ``used_pos``/``used_edge`` (``-1`` filled, ``V*D`` and ``2V*D``) are the
@@ -387,11 +395,18 @@ def epibt_sweeps(
             used_pos[v * depth + t] = n
     for i in range(n):
         _mark(succ, cell, edge, ops, state[i], desire[i], i, used_pos, used_edge)
+    late = False
     for _ in range(sweeps):
         visited[:] = False
         visited[n] = True
         before[:] = desire
-        for r in order:
+        for rank, r in enumerate(order):
+            if rank % CLOCK_EVERY == 0:
+                with objmode(now="float64"):
+                    now = time.perf_counter()
+                if now > deadline:
+                    late = True
+                    break
             if visited[r]:
                 continue
             old = desire[r]
@@ -404,6 +419,9 @@ def epibt_sweeps(
         for i in range(n):
             if desire[i] != before[i]:
                 changed += 1
+        if late:
+            changed = -1
+            break
     for i in range(n):
         _mark(succ, cell, edge, ops, state[i], desire[i], -1, used_pos, used_edge)
     for v in blocked:

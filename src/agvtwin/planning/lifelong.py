@@ -232,7 +232,7 @@ class EpibtPlanner:
         )  # fmt: skip
         epibt.epibt_sweeps(
             m.succ, m.cell, m.edge, self.ops, none, self.cand[:0], none, none, none,
-            self.used_pos, self.used_edge, 1, 1, none,
+            self.used_pos, self.used_edge, 1, 1, none, np.inf,
         )  # fmt: skip
 
     def step(
@@ -275,14 +275,14 @@ class EpibtPlanner:
         # Sweep again while AGVs still find better operations and time is left: each sweep
         # lets every AGV take a better operation now that the others have settled.
         start = last = time.perf_counter()
+        until = start + self.think if deadline is None else min(start + self.think, deadline)
         while True:
             changed = epibt.epibt_sweeps(
                 m.succ, m.cell, m.edge, self.ops, states, self.cand, self.n_cand, order,
-                self.desire, self.used_pos, self.used_edge, 1, self.budget, blocked,
+                self.desire, self.used_pos, self.used_edge, 1, self.budget, blocked, until,
             )  # fmt: skip
             now = time.perf_counter()
-            until = start + self.think if deadline is None else min(start + self.think, deadline)
-            if not changed or now + (now - last) > until:
+            if changed <= 0 or now + (now - last) > until:
                 break
             last = now
         first = self.ops[self.desire, 0].astype(np.int8)
