@@ -94,9 +94,9 @@ def test_an_agv_turns_round_for_a_target_behind_it() -> None:
     assert LETTERS[act[0]] in "RC"
 
 
-def test_an_agv_blocked_by_a_queue_moves_aside_instead_of_waiting_behind_it() -> None:
-    # AGV 0 wants east along the top row, where AGV 1 stands facing a wall (it cannot be
-    # pushed on); restless, AGV 0 takes an operation that moves it, through the bottom row
+def test_an_agv_with_a_target_is_offered_only_operations_that_move_it() -> None:
+    # AGV 0 heads for the cell where AGV 1 idles facing the floor's edge; restless, none of
+    # AGV 0's candidates is a wait or a turn on the spot, and it takes one with a move
     lat = lattice_of(floor(["...", "..."]))
     planner = EpibtPlanner(lat, 2, lanes=None)
     vertex = np.array([0, 2], dtype=np.int32)

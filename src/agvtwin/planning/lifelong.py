@@ -193,9 +193,9 @@ class EpibtPlanner:
         self.turning = model == epibt.MAPF_T
         self.model = (epibt.mapf_t_model if self.turning else epibt.mapf_model)(lattice)
         self.ops = epibt.operations(model, depth)
-        self.moving = (self.ops != self.model.wait).any(axis=1)  # 4-neighbour: any move
-        if self.turning:
-            self.moving = (self.ops == F).any(axis=1)  # MAPF_T: a forward move, not just turns
+        # operations that change the AGV's cell: a forward move in MAPF_T (turns alone do not)
+        moves = self.ops == F if self.turning else self.ops != self.model.wait
+        self.moving = moves.any(axis=1)
         self.shift = epibt.shift_table(self.model, self.ops)
         self.tables = tables if tables is not None else DistanceTables(lattice)
         v = lattice.n_vertices
