@@ -98,6 +98,29 @@ def test_matching_moves_a_task_to_a_nearer_agv_before_its_first_errand(tmp_path)
     assert replay(inst, result).num_finished == result["numTaskFinished"] >= 2
 
 
+@pytest.mark.parametrize("assign", ["matching", "greedy"])
+def test_an_active_cap_leaves_the_other_agvs_without_a_task(tmp_path, assign) -> None:
+    layout = ["........", "........"]
+    agents = [(0, 0), (0, 7), (1, 0), (1, 7)]
+    tasks = [[(0, 3)], [(1, 4)], [(0, 5)], [(1, 2)], [(0, 1)], [(1, 6)]]
+    inst = read_lorr(lorr_files(tmp_path, layout, agents, tasks), steps=40)
+    result = run_lorr(inst, assign=assign, active=2)
+    # replay the changes: finished tasks (counted at the end of step f - 1) leave first
+    events = [(f, 0, a, t) for f, a, t in result["tasksFinished"]]
+    events += [(s, 1, a, t) for s, a, t in result["schedule"]]
+    holder: dict[int, int] = {}  # task -> AGV
+    for _, kind, agent, task in sorted(events, key=lambda e: e[:2]):  # stable: file order
+        if kind == 0:
+            del holder[task]
+            continue
+        holder = {t: a for t, a in holder.items() if a != agent}  # it drops what it held
+        if task >= 0:
+            holder[task] = agent  # and the task leaves any other holder
+        assert len(holder) <= 2
+    assert replay(inst, result).num_finished == result["numTaskFinished"] >= 4
+    assert len({agent for _, agent, _ in result["tasksFinished"]}) <= 4
+
+
 def test_random_01_short_run_replays_and_meets_the_step_budget() -> None:
     inst = read_lorr(RANDOM_01, steps=60)
     result = run_lorr(inst, step_time=1.0)
@@ -120,9 +143,15 @@ def test_cli_writes_a_result_that_replays(monkeypatch, capsys, tmp_path) -> None
 
 @pytest.mark.parametrize(
     ("args", "message"),
-    [(["--planner", "nope"], "unknown --planner"), (["--assign", "nope"], "unknown --assign")],
+    [
+        (["--planner", "nope"], "unknown --planner"),
+        (["--assign", "nope"], "unknown --assign"),
+        (["--active", "0"], "--active must be between 1 and the team size 100"),
+    ],
 )
-def test_cli_refuses_unknown_planners_and_assigners(monkeypatch, capsys, args, message) -> None:
+def test_cli_refuses_unknown_planners_assigners_and_caps(
+    monkeypatch, capsys, args, message
+) -> None:
     code, _, err = run(monkeypatch, capsys, "lorr", str(RANDOM_01), "--steps", "5", *args)
     assert code == 2 and message in err
 

@@ -40,6 +40,7 @@ class LorrRun:
     planner: str
     assign: str
     agents: int
+    active: int
     steps: int
     tasks: int
     throughput: float
@@ -83,6 +84,7 @@ def run_instance(
         planner=planner,
         assign=assign,
         agents=inst.team_size,
+        active=int(result["active"]),
         steps=inst.steps,
         tasks=done,
         throughput=throughput,

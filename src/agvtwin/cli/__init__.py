@@ -10,13 +10,13 @@ import sys
 
 import typer
 
-from agvtwin.cli import bench, floor, lorr, plan
+from agvtwin.cli import bench, floor, lorr, plan, simulate
 from agvtwin.errors import AgvtwinError
 
 app = typer.Typer(
     name="agvtwin",
-    help="Digital-twin-assisted fleet controller for AGVs: floor graphs from map images, and "
-    "collision-free plans for the fleet.",
+    help="Digital-twin-assisted fleet controller for AGVs: floor graphs from map images, "
+    "collision-free plans for the fleet, and the simulated fleet that carries them out.",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
@@ -24,6 +24,8 @@ app = typer.Typer(
 app.command(name="floor")(floor.floor_command)
 app.command(name="plan")(plan.plan_command)
 app.command(name="lorr")(lorr.lorr_command)
+app.command(name="simulate")(simulate.simulate_command)
+app.command(name="scenarios")(simulate.scenarios_command)
 app.add_typer(bench.app, name="bench")
 
 

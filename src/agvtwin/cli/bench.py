@@ -13,6 +13,7 @@ from rich.table import Table
 
 from agvtwin.bench import lorr as bench_lorr
 from agvtwin.bench import mapf
+from agvtwin.bench import sim as bench_sim
 from agvtwin.bench.data import shared_dir
 from agvtwin.bench.floor import GOAL_RATIO, as_rows, run_floor_bench
 from agvtwin.bench.machine import describe_machine, machine_info
@@ -248,15 +249,15 @@ def lorr_bench(
                     )
                 )
     table = Table(
-        title=f"agvtwin bench lorr ({step_time:g} s per step, {assign} assignment; late: steps "
-        "over budget, when every AGV waited)"
+        title=f"agvtwin bench lorr ({step_time:g} s per step, {assign} assignment; busy: AGVs "
+        "that may hold a task at once; late: steps over budget, when every AGV waited)"
     )
-    for col in ("instance", "planner", "AGVs", "steps", "tasks", "tasks/step", "best", "ratio",
-                "ms/step med/p99/max", "late", "escapes", "deadlocks"):  # fmt: skip
+    for col in ("instance", "planner", "AGVs (busy)", "steps", "tasks", "tasks/step", "best",
+                "ratio", "ms/step med/p99/max", "late", "escapes", "deadlocks"):  # fmt: skip
         table.add_column(col, justify="left" if col in ("instance", "planner") else "right")
     for r in runs:
         table.add_row(
-            r.instance, r.planner, str(r.agents), str(r.steps), str(r.tasks),
+            r.instance, r.planner, f"{r.agents} ({r.active})", str(r.steps), str(r.tasks),
             f"{r.throughput:.3f}", f"{r.best_known:.2f}", f"{100 * r.ratio:.0f} %",
             f"{r.median_ms:.0f} / {r.p99_ms:.0f} / {r.max_ms:.0f}",
             str(r.over_budget), str(r.escapes), str(r.deadlocks),
@@ -264,4 +265,56 @@ def lorr_bench(
     console.print(table)
     if out is not None:
         write_rows(out, bench_lorr.as_dicts(runs), dict(machine_info()))
+        console.print(f"written {out}")
+
+
+@app.command("sim")
+def sim_bench(
+    agvs: Annotated[
+        str, typer.Option(help="Comma-separated fleet sizes on the generated floor.")
+    ] = "10,100,1000",
+    duration: Annotated[float, typer.Option(help="Simulated seconds per run.")] = 300.0,
+    seed: Annotated[int, typer.Option(help="Seed of floor stations, fleet and missions.")] = 0,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            help="Also write the figures: .json (with the machine) or .csv.", show_default=False
+        ),
+    ] = None,
+) -> None:
+    """Real-time factor of the physical layer and of the whole stack (200 x 200 zones)."""
+    try:
+        sizes = [int(a) for a in agvs.split(",") if a.strip()]
+    except ValueError as exc:
+        raise ParameterError(
+            f"--agvs takes whole numbers separated by commas, got {agvs!r}"
+        ) from exc
+    if not sizes or min(sizes) < 1:
+        raise ParameterError(f"--agvs needs fleet sizes of at least 1, got {agvs!r}")
+    if not duration > 0:
+        raise ParameterError(f"--duration must be > 0 seconds, got {duration}")
+    console = make_console()
+    console.print(f"machine: {describe_machine()}")
+    runs: list[bench_sim.SimRun] = []
+    bench_sim.warm_up()
+    for n in sizes:
+        runs.append(bench_sim.physical_only(n, duration, seed=seed))
+        description = f"whole stack, {n} AGVs"
+        with step_progress(console, description, int(duration), unit="simulated seconds") as up:
+            runs.append(bench_sim.whole_stack(n, duration, seed, lambda t: up(int(t), "")))
+    table = Table(
+        title=f"agvtwin bench sim ({bench_sim.SIZE} x {bench_sim.SIZE} zones of 1 m, dt 0.1 s, "
+        f"{duration:g} s simulated; goal: whole stack with 1,000 AGVs >= 100x real time)"
+    )
+    for col in ("part", "AGVs", "wall s", "x real time", "missions", "collisions", "deadlocks"):
+        table.add_column(col, justify="left" if col == "part" else "right")
+    for r in runs:
+        table.add_row(
+            r.part, str(r.agvs), f"{r.wall_seconds:.2f}", f"{r.real_time_factor:.0f}",
+            *("-" if x is None else str(x) for x in (r.missions_completed, r.collisions,
+                                                      r.deadlocks)),
+        )  # fmt: skip
+    console.print(table)
+    if out is not None:
+        write_rows(out, bench_sim.as_dicts(runs), dict(machine_info()))
         console.print(f"written {out}")

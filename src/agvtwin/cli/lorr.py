@@ -49,6 +49,15 @@ def lorr_command(
             "errand) or greedy (nearest task, never undone)."
         ),
     ] = "matching",
+    active: Annotated[
+        int | None,
+        typer.Option(
+            help="Give tasks to at most this many AGVs at a time; the others make way "
+            "(default: 60 % of the floor's zones, so all AGVs unless the floor is crowded). "
+            "On the densest floors fewer busy AGVs finish more tasks.",
+            show_default=False,
+        ),
+    ] = None,
     seed: Annotated[int, typer.Option(help="Seed of the planner.")] = 0,
     out: Annotated[
         Path | None,
@@ -70,6 +79,10 @@ def lorr_command(
     if assign not in ASSIGNERS:
         raise ParameterError(f"unknown --assign {assign!r}; choose {', '.join(ASSIGNERS)}")
     instance = read_lorr(instance_path, steps=steps)
+    if active is not None and not 0 < active <= instance.team_size:
+        raise ParameterError(
+            f"--active must be between 1 and the team size {instance.team_size}, got {active}"
+        )
     console = make_console()
     description = f"{instance.name}, {instance.team_size} AGVs"
     with step_progress(console, description, instance.steps) as update:
@@ -80,6 +93,7 @@ def lorr_command(
             planner=planner,
             assign=assign,
             progress=lambda s, f: update(s, f"{f} tasks"),
+            active=active,
         )
     checked = replay(instance, result)  # the independent validator: raises on any violation
     if out is not None:
@@ -87,7 +101,7 @@ def lorr_command(
     times = np.array(result["plannerTimes"]) if result["plannerTimes"] else np.zeros(1)
     table = Table(
         title=f"{instance.name}: {instance.team_size} AGVs, {instance.steps} steps, "
-        f"{planner} with {assign} assignment",
+        f"{planner} with {assign} assignment" + f", {result['active']} active",
         show_header=False,
         title_justify="left",
     )

@@ -31,8 +31,11 @@ class StepLog:
     seconds instead: where the run is, what it has done and how fast it goes.
     """
 
-    def __init__(self, out: Console, description: str, total: int, every: float = 30.0) -> None:
+    def __init__(
+        self, out: Console, description: str, total: int, every: float = 30.0, unit: str = "steps"
+    ) -> None:
         self.out = out
+        self.unit = unit
         self.description = description
         self.total = total
         self.every = every
@@ -48,20 +51,22 @@ class StepLog:
         rate = (now - self.start) / max(completed, 1)
         left = rate * (self.total - completed)
         self.out.print(
-            f"{self.description}: {completed}/{self.total} steps, {done}, "
-            f"{rate:.2f} s per step, about {left / 60:.0f} min left",
+            f"{self.description}: {completed}/{self.total} {self.unit}, {done}, "
+            f"{rate:.2f} s per {self.unit.rstrip('s')}, about {left / 60:.0f} min left",
             highlight=False,
         )
 
 
 @contextmanager
-def step_progress(out: Console, description: str, total: int) -> Iterator[StepUpdate]:
+def step_progress(
+    out: Console, description: str, total: int, unit: str = "steps"
+) -> Iterator[StepUpdate]:
     """A progress display of a run of ``total`` steps: ``update(completed, done_text)``.
 
     A bar with the time left on a terminal, a line every 30 s otherwise (see :class:`StepLog`).
     """
     if not out.is_terminal:
-        yield StepLog(out, description, total).update
+        yield StepLog(out, description, total, unit=unit).update
         return
     columns = (TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[done]}"),
                TimeRemainingColumn())  # fmt: skip

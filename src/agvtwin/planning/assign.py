@@ -156,11 +156,22 @@ class TaskBoard:
 class Scheduler:
     """Assigns tasks every step, by ``greedy`` or ``matching`` (see the module)."""
 
-    def __init__(self, method: str, board: TaskBoard) -> None:
+    def __init__(self, method: str, board: TaskBoard, active: int | None = None) -> None:
         if method not in ASSIGNERS:
             raise ValueError(f"unknown assignment {method!r}; choose one of {', '.join(ASSIGNERS)}")
+        n = board.task_of.size
+        if active is not None and not 0 < active <= n:
+            raise ValueError(f"active AGVs must be between 1 and the team size {n}, not {active}")
         self.method = method
         self.board = board
+        self.active = n if active is None else active
+
+    def _room(self, candidates: int) -> int:
+        """How many of ``candidates`` AGVs may hold a task, when the others that hold an
+        opened task count against :attr:`active`."""
+        board = self.board
+        busy = sum(1 for t in board.task_of.tolist() if t >= 0 and board.opened(int(t)))
+        return max(0, min(candidates, self.active - busy))
 
     def assign(self, vertex: NDArray[np.int32], heading: NDArray[np.int64], step: int) -> None:
         """Update the board's assignment for this step."""
@@ -192,6 +203,8 @@ class Scheduler:
     def _greedy(self, vertex: NDArray[np.int32], step: int) -> None:
         board = self.board
         free = np.flatnonzero(board.task_of < 0)
+        held = board.task_of.size - free.size
+        free = free[: max(0, self.active - held)]
         if not free.size or not board.unassigned:
             return
         tasks = list(board.unassigned)
@@ -245,9 +258,16 @@ class Scheduler:
             if held >= 0:
                 cost[row, column[held]] -= KEEP
         cost = np.minimum(cost, UNREACHABLE)
+        # Beyond the active cap, the AGVs for which any task is dearest stay idle: one "no
+        # task" column per AGV that must stay idle, cheaper than any task, so that the
+        # matching uses every one of them and gives tasks to the others.
+        idle = agents.size - self._room(agents.size)
+        if idle:
+            none = np.full((agents.size, idle), cost.min() - 1, dtype=cost.dtype)
+            cost = np.concatenate([cost, none], axis=1)
         rows, cols = linear_sum_assignment(cost)
         new = np.full(agents.size, -1, dtype=np.int64)
-        ok = cost[rows, cols] < UNREACHABLE
+        ok = (cols < len(tasks)) & (cost[rows, cols] < UNREACHABLE)
         new[rows[ok]] = np.array(tasks, dtype=np.int64)[cols[ok]]
         for row, agent in enumerate(agents.tolist()):  # first release, then take
             if new[row] != board.task_of[agent] and new[row] < 0:

@@ -107,6 +107,8 @@ def plan_escape(
     seed: int = 0,
     targets: NDArray[np.int32] | None = None,
     time_limit: float = TIME_LIMIT,
+    acyclic: bool = False,
+    first: bool = False,
 ) -> Escape | None:
     """An escape for AGV ``stuck`` towards ``target`` (to at most :data:`REACH` vertices
     along its shortest path), or None when none is found.
@@ -114,7 +116,10 @@ def plan_escape(
     The others in the region are sent, first, as near to their own ``targets`` as the region
     allows (which helps them too, and keeps the problem solvable where "everyone back to
     where they were" is not: two AGVs cannot trade places across one passing bay), then,
-    failing that, back to where they stand.
+    failing that, back to where they stand. ``acyclic``: no step moves AGVs in a cycle
+    (see :func:`agvtwin.planning.lacam.plan_lacam`). ``first``: the first plan found, not
+    the best found in :data:`IMPROVE` seconds, so that the result does not depend on the
+    machine's speed.
     """
     nbr = lattice.nbr
     v_count = lattice.n_vertices
@@ -145,7 +150,10 @@ def plan_escape(
             dist = distance_table(sub, goals_l)
             if (dist[np.arange(group.size), starts_l] >= UNREACHABLE).any():
                 continue
-            out = plan_lacam(sub.nbr, dist, starts_l, goals_l, left, seed, improve_for=IMPROVE)
+            out = plan_lacam(
+                sub.nbr, dist, starts_l, goals_l, left, seed, star=not first,
+                improve_for=IMPROVE, acyclic=acyclic,
+            )  # fmt: skip
             if out.solved and out.configs is not None:
                 return Escape(group, region, region[out.configs], stuck, target)
     return None

@@ -97,6 +97,32 @@ def rehash(
 
 
 @njit(cache=True)
+def _rotates(C: NDArray[np.int32], Q: NDArray[np.int32], occ: NDArray[np.int32]) -> bool:
+    """Whether some AGVs move from ``C`` to ``Q`` in a cycle, each into the vertex the next
+    leaves (``occ``: all NIL on entry and on return)."""
+    n = C.size
+    for i in range(n):
+        occ[C[i]] = i
+    found = False
+    for i in range(n):
+        j = i
+        for _ in range(n):  # follow who stands where j goes
+            if Q[j] == C[j]:
+                break
+            j = occ[Q[j]]
+            if j == NIL:
+                break
+            if j == i:
+                found = True
+                break
+        if found:
+            break
+    for i in range(n):
+        occ[C[i]] = NIL
+    return found
+
+
+@njit(cache=True)
 def _edge_cost(a: NDArray[np.int32], b: NDArray[np.int32], goals: NDArray[np.int32]) -> int:
     """Agents that are not resting at their goal along a transition (LaCAM*'s sum of loss)."""
     cost = 0
@@ -177,6 +203,7 @@ def search(
     max_iters: int,
     star: bool,
     seed: int,
+    acyclic: bool,
 ) -> int:
     """Run up to ``max_iters`` iterations of LaCAM(*); returns a status code.
 
@@ -280,6 +307,8 @@ def search(
             True,
         ):
             continue
+        if acyclic and _rotates(C[H], ws_Q, occ_now):
+            continue  # AGVs that move into each other's zones all at once: not for real AGVs
         key = _hash(ws_Q, v_count)
         known, slot = _lookup(ht_key, ht_val, key, ws_Q, C)
         cost = _edge_cost(C[H], ws_Q, goals)
@@ -417,9 +446,12 @@ def plan_lacam(
     seed: int,
     star: bool = True,
     improve_for: float | None = None,
+    acyclic: bool = False,
 ) -> LacamOutcome:
     """Run LaCAM* (or plain LaCAM with ``star=False``) until the time limit, or until
-    ``improve_for`` seconds after the first solution."""
+    ``improve_for`` seconds after the first solution. With ``acyclic``, no step moves AGVs
+    in a cycle (each into the vertex the next leaves): real AGVs, which must wait for a zone
+    to be released, cannot do that; following one another stays allowed."""
     t0 = time.perf_counter()
     n = int(starts.size)
     v_count = int(nbr.shape[0])
@@ -506,6 +538,7 @@ def plan_lacam(
             max_iters=chunk,
             star=star,
             seed=seed,
+            acyclic=acyclic,
             **ws,
         )
         now = time.perf_counter()

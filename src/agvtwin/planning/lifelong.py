@@ -20,6 +20,7 @@ turn counter-clockwise, wait).
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from typing import Protocol
@@ -72,7 +73,7 @@ class DistanceTables:
         self.rows = np.empty((capacity, width), dtype=np.int32)
         self.goal_of = np.full(capacity, -1, dtype=np.int64)
         self.used = np.zeros(capacity, dtype=np.int64)
-        self.slot_of: dict[int, int] = {}
+        self.slot_of = np.full(v, -1, dtype=np.int32)  # each vertex's row, -1: none
         self.clock = 0
 
     def slots(self, targets: NDArray[np.int32]) -> NDArray[np.int32]:
@@ -81,9 +82,10 @@ class DistanceTables:
         unique, inverse = np.unique(targets, return_inverse=True)
         if unique.size > self.rows.shape[0]:
             raise ValueError(f"{unique.size} targets but room for {self.rows.shape[0]} rows")
-        out = np.empty(unique.size, dtype=np.int32)
-        for k, goal in enumerate(unique.tolist()):
-            out[k] = self._slot(goal)
+        out = self.slot_of[unique]
+        self.used[out[out >= 0]] = self.clock  # the rows there: not to be evicted now
+        for k in np.flatnonzero(out < 0).tolist():
+            out[k] = self._slot(int(unique[k]))
         return out[inverse].astype(np.int32)
 
     def row(self, target: int) -> NDArray[np.int32]:
@@ -93,12 +95,12 @@ class DistanceTables:
         return row
 
     def _slot(self, goal: int) -> int:
-        slot = self.slot_of.get(goal)
-        if slot is None:
+        slot = int(self.slot_of[goal])
+        if slot < 0:
             slot = int(np.argmin(self.used))
             old = int(self.goal_of[slot])
             if old >= 0:
-                del self.slot_of[old]
+                self.slot_of[old] = -1
             if self.forward_cost is not None:
                 self.rows[slot] = weighted_rotation_distances(
                     self.lattice.nbr, goal, self.forward_cost, guidance.STEP
@@ -185,9 +187,11 @@ class EpibtPlanner:
         seed: int = 0,
         tables: DistanceTables | None = None,
         think: float = 0.5,
-        budget: int = 3000,
+        budget: int = 500,
         lanes: int | None = 5,
         width: int | None = None,
+        sweeps: int | None = None,
+        acyclic: bool = False,
     ) -> None:
         self.lattice = lattice
         self.turning = model == epibt.MAPF_T
@@ -207,6 +211,11 @@ class EpibtPlanner:
             self.tables = DistanceTables(lattice, turning=True, forward_cost=costs)
             self.tables.slots(np.arange(v, dtype=np.int32))  # all of them, before any clock
         self.think, self.budget, self.seed = think, budget, seed
+        self.sweeps = sweeps
+        self.acyclic = acyclic
+        """Escapes never move AGVs in a cycle (for real AGVs that wait for released zones)."""
+        """At most this many sweeps per step (None: until ``think`` is used up); with
+        ``think=math.inf`` the planner is deterministic, whatever the machine."""
         self.tie = np.random.default_rng(seed).random(n_agents)
         self.desire = np.zeros(n_agents, dtype=np.int32)
         self.expected: NDArray[np.int32] | None = None
@@ -276,13 +285,15 @@ class EpibtPlanner:
         # lets every AGV take a better operation now that the others have settled.
         start = last = time.perf_counter()
         until = start + self.think if deadline is None else min(start + self.think, deadline)
+        done = 0
         while True:
             changed = epibt.epibt_sweeps(
                 m.succ, m.cell, m.edge, self.ops, states, self.cand, self.n_cand, order,
                 self.desire, self.used_pos, self.used_edge, 1, self.budget, blocked, until,
             )  # fmt: skip
+            done += 1
             now = time.perf_counter()
-            if changed <= 0 or now + (now - last) > until:
+            if changed <= 0 or now + (now - last) > until or done == self.sweeps:
                 break
             last = now
         first = self.ops[self.desire, 0].astype(np.int8)
@@ -326,6 +337,8 @@ class EpibtPlanner:
                     self.seed,
                     targets,
                     time_limit=max(0.0, left / 2),  # half of what is left: the fleet needs the rest
+                    acyclic=self.acyclic,
+                    first=not math.isfinite(self.think),  # no clock: the same plan on any machine
                 )
                 self.still[worst] = 0  # found or not: not again before another STALL steps
                 if self.escape is not None:
@@ -411,9 +424,16 @@ class PaperPlanner:
     PATIENCE = 3
 
     def __init__(
-        self, lattice: Lattice, n_agents: int, seed: int = 0, tables: DistanceTables | None = None
+        self,
+        lattice: Lattice,
+        n_agents: int,
+        seed: int = 0,
+        tables: DistanceTables | None = None,
+        turning: bool = True,
     ) -> None:
         self.lattice = lattice
+        self.turning = turning
+        """MAPF_T actions (F, R, C, W); else the 4-neighbour model's (E, S, W, N, wait)."""
         self.tables = tables if tables is not None else DistanceTables(lattice)
         self.waited = np.zeros(n_agents, dtype=np.int64)
         self.detour: dict[int, tuple[int, NDArray[np.int32]]] = {}  # agent -> (target, row)
@@ -459,8 +479,12 @@ class PaperPlanner:
             nxt[i] = u
             if j is not None:
                 blocker[i] = j
-        actions = to_actions(nbr, vertices, headings, nxt)
-        stuck = (actions == W) & (want != vertices)
+        if self.turning:
+            actions = to_actions(nbr, vertices, headings, nxt)
+            stuck = (actions == W) & (want != vertices)
+        else:
+            actions = to_moves(nbr, vertices, nxt)
+            stuck = (actions == MOVE_WAIT) & (want != vertices)
         self.waited = np.where(stuck, self.waited + 1, 0)
         self._count_cycles(np.where(stuck, blocker, -1))
         for i in np.flatnonzero(self.waited >= self.PATIENCE).tolist():
@@ -530,6 +554,32 @@ def to_actions(
                 forward[i] = False
                 changed = True
     actions[forward] = F
+    return actions
+
+
+MOVE_WAIT = 4
+"""The wait action of the 4-neighbour model (moves are the headings 0 E .. 3 N)."""
+
+
+def to_moves(
+    nbr: NDArray[np.int32], pos: NDArray[np.int32], nxt: NDArray[np.int32]
+) -> NDArray[np.int8]:
+    """Chosen next cells as 4-neighbour actions; a move is kept only into a cell whose
+    occupant moves on as well (a cycle of moves counts as moving on)."""
+    n = pos.size
+    actions = np.full(n, MOVE_WAIT, dtype=np.int8)
+    for i in range(n):
+        if nxt[i] != pos[i]:
+            actions[i] = int(np.flatnonzero(nbr[pos[i]] == nxt[i])[0])
+    occupant = {int(pos[i]): i for i in range(n)}
+    changed = True
+    while changed:
+        changed = False
+        for i in np.flatnonzero(actions != MOVE_WAIT).tolist():
+            j = occupant.get(int(nxt[i]))
+            if j is not None and actions[j] == MOVE_WAIT:
+                actions[i] = MOVE_WAIT
+                changed = True
     return actions
 
 

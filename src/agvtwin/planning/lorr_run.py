@@ -26,6 +26,11 @@ _LETTERS = np.array(list("FRCW"))
 _TURN = np.array([0, 1, 3, 0], dtype=np.int64)  # heading change per action F, R, C, W
 HEADROOM = 0.6
 """Share of the step time after which the planner stops improving (the rest is margin)."""
+ACTIVE_SHARE = 0.6
+"""At most this share of the floor's zones in AGVs hold tasks at a time (the others make
+way). Measured on random-32-32-20 (819 zones): with 491 active AGVs, RANDOM-04 (700 AGVs)
+finished 1,955 tasks instead of 1,882, RANDOM-05 (800) 1,922 instead of 1,771; 420 active
+on RANDOM-05 gave 1,543. Floors under 60 % full are not affected."""
 
 
 def run_lorr(
@@ -36,12 +41,15 @@ def run_lorr(
     planner: str = "epibt",
     assign: str = "matching",
     progress: Progress | None = None,
+    active: int | None = None,
 ) -> dict[str, Any]:
     """Simulate ``steps`` steps (default: the instance's) and return the output JSON.
 
-    Besides the competition's fields the result has ``planner``, ``assign``, ``deadlocks``
-    (cycles of AGVs that waited on each other, which only the ``paper`` planner leaves) and
-    ``escapes`` (complete plans for stuck AGVs, which only ``epibt`` makes).
+    ``active`` caps the AGVs that hold a task at a time (default: :data:`ACTIVE_SHARE` of the
+    zones). Besides the competition's fields the result has ``planner``, ``assign``,
+    ``active``, ``deadlocks`` (cycles of AGVs that waited on each other, which only the
+    ``paper`` planner leaves) and ``escapes`` (complete plans for stuck AGVs, which only
+    ``epibt`` makes).
     """
     steps = instance.steps if steps is None else steps
     lattice = lattice_of(instance.graph)
@@ -49,7 +57,9 @@ def run_lorr(
     tables = DistanceTables(lattice)
     step_planner = make_step_planner(planner, lattice, n, seed=seed, tables=tables)
     board = TaskBoard(instance, lattice, tables)
-    scheduler = Scheduler(assign, board)
+    if active is None:
+        active = min(n, max(1, int(ACTIVE_SHARE * lattice.n_vertices)))
+    scheduler = Scheduler(assign, board, active)
     board.prepare()  # distance rows of the revealed tasks' errands, before any clock runs
     vertex = lattice.vertices(instance.starts).astype(np.int32)
     heading = np.zeros(n, dtype=np.int64)
@@ -92,6 +102,7 @@ def run_lorr(
         "tasksFinished": board.finished,
         "planner": planner,
         "assign": assign,
+        "active": active,
     }
     result["deadlocks"] = step_planner.deadlocks
     result["escapes"] = step_planner.escapes

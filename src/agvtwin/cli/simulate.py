@@ -1,0 +1,150 @@
+"""``agvtwin simulate`` and ``agvtwin scenarios``: run the whole stack on a scenario."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from agvtwin.cli.output import console as make_console
+from agvtwin.cli.output import step_progress
+from agvtwin.errors import ParameterError
+from agvtwin.sim.engine import SIM_PLANNERS, SimOptions, Simulation
+from agvtwin.sim.report import report, write_heatmap, write_record
+from agvtwin.sim.scenario import find_scenario, load_scenario, resolve, shipped_scenarios
+
+DEFAULT_SCENARIO = "example-factory"
+
+
+def simulate_command(
+    scenario: Annotated[
+        str,
+        typer.Argument(
+            metavar="[SCENARIO]",
+            help="A scenario YAML file, or the name of a shipped one (see `agvtwin scenarios`).",
+        ),
+    ] = DEFAULT_SCENARIO,
+    duration: Annotated[
+        float | None,
+        typer.Option(help="Simulated seconds (default: the scenario's).", show_default=False),
+    ] = None,
+    planner: Annotated[
+        str | None,
+        typer.Option(
+            help=f"Fleet planner: {', '.join(SIM_PLANNERS)} (default: the scenario's).",
+            show_default=False,
+        ),
+    ] = None,
+    agvs: Annotated[
+        int | None,
+        typer.Option(
+            help="Number of AGVs, spread over free zones (default: the scenario's fleet).",
+            show_default=False,
+        ),
+    ] = None,
+    seed: Annotated[
+        int | None, typer.Option(help="Seed (default: the scenario's).", show_default=False)
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", help="Write the figures as JSON.", show_default=False),
+    ] = None,
+    record: Annotated[
+        Path | None,
+        typer.Option(
+            help="Write every AGV's trajectory as CSV (world frame) for replay.",
+            show_default=False,
+        ),
+    ] = None,
+    record_every: Annotated[float, typer.Option(help="Seconds between recorded poses.")] = 0.5,
+    heatmap: Annotated[
+        Path | None,
+        typer.Option(help="Draw the time AGVs spent in each zone as a PNG.", show_default=False),
+    ] = None,
+) -> None:
+    """Simulate planner, maneuvers and AGV physics together on a scenario."""
+    if duration is not None and not duration > 0:
+        raise ParameterError(f"--duration must be > 0 seconds, got {duration}")
+    if agvs is not None and agvs < 1:
+        raise ParameterError(f"--agvs must be at least 1, got {agvs}")
+    if planner is not None and planner not in SIM_PLANNERS:
+        raise ParameterError(f"unknown --planner {planner!r}; choose {', '.join(SIM_PLANNERS)}")
+    if not record_every > 0:
+        raise ParameterError(f"--record-every must be > 0 seconds, got {record_every}")
+    path = find_scenario(scenario)
+    spec = load_scenario(path)
+    setup, options, _ = resolve(spec, path.parent, agvs, duration, seed, planner)
+    if record is not None:
+        options = SimOptions(**{**options.__dict__, "record_every": record_every})
+    sim = Simulation(setup, options)
+    console = make_console()
+    total = round(options.duration)
+    t0 = time.perf_counter()
+    description = f"{spec.name}: {sim.n} AGVs, {options.planner}"
+    with step_progress(console, description, total, unit="simulated seconds") as update:
+        sim.run(lambda t: update(int(t), f"{sim.metrics.missions_completed} missions done"))
+    wall = time.perf_counter() - t0
+    figures = report(sim, wall)
+    if out is not None:
+        out.write_text(json.dumps(figures, indent=1) + "\n")
+    rows = write_record(sim, str(record)) if record is not None else 0
+    if heatmap is not None:
+        write_heatmap(sim, str(heatmap), f"{spec.name}: {sim.n} AGVs, {sim.t:.0f} s")
+    _print_summary(console, spec.name, figures, out, record, rows)
+    if heatmap is not None:
+        console.print(f"zone occupancy drawn into {heatmap}")
+
+
+def _print_summary(
+    console: object,
+    name: str,
+    f: dict[str, object],
+    out: Path | None,
+    record: Path | None,
+    rows: int,
+) -> None:
+    table = Table(title=f"{name}: {f['sim_seconds']:.0f} s simulated", show_header=False,
+                  title_justify="left")  # fmt: skip
+    table.add_column(style="bold")
+    table.add_column()
+    mean, p95 = f["mean_mission_seconds"], f["p95_mission_seconds"]
+    table.add_row("AGVs, planner", f"{f['agvs']}, {f['planner']} (seed {f['seed']})")
+    table.add_row(
+        "missions",
+        f"{f['missions_completed']} done of {f['missions_released']} released, "
+        f"{f['throughput_per_hour']:.1f} per hour",
+    )
+    if mean is not None:
+        table.add_row("mission time", f"mean {mean:.0f} s, p95 {p95:.0f} s (release to delivery)")
+    table.add_row("driven", f"{f['distance_m']:.0f} m, {f['energy_wh']:.0f} Wh")
+    table.add_row("collisions", str(f["collisions"]))
+    table.add_row("safety stops", str(f["safety_stops"]))
+    table.add_row(
+        "deadlocks", f"{f['deadlocks']} (no progress for {f['deadlock_after_seconds']:g} s)"
+    )
+    table.add_row(
+        "speed",
+        f"{f['wall_seconds']:.1f} s wall, {f['real_time_factor']:.0f}x real time",
+    )
+    if out is not None:
+        table.add_row("figures", str(out))
+    if record is not None:
+        table.add_row("trajectories", f"{record} ({rows} rows)")
+    console.print(table)  # type: ignore[attr-defined]
+
+
+def scenarios_command() -> None:
+    """List the scenarios that ship with agvtwin."""
+    console = make_console()
+    table = Table(title="shipped scenarios (agvtwin simulate NAME)")
+    table.add_column("name")
+    table.add_column("AGVs", justify="right")
+    table.add_column("description")
+    for name, path in shipped_scenarios().items():
+        spec = load_scenario(path)
+        table.add_row(name, str(spec.fleet.count), spec.description)
+    console.print(table)

@@ -1,0 +1,285 @@
+"""Scenario files: a floor, its stations, a fleet and its missions in one YAML file.
+
+A scenario names everything a simulation needs; :func:`load_scenario` validates the file with
+pydantic (every problem is reported with its path in the file, e.g.
+``fleet.agv.max_speed: Input should be greater than 0``) and :func:`resolve` turns it into the
+engine's :class:`~agvtwin.sim.engine.Setup`. The package ships scenarios by name
+(:func:`shipped_scenarios`); ``agvtwin scenarios`` lists them.
+
+```yaml
+name: my-hall
+floor: {map: maps/hall.yaml, zone_size: 1.0}   # a path relative to this file, or "example"
+stations:
+  - {name: press, zone: [4, 7]}                 # zone (row, column) ...
+  - {name: dock, x: 12.5, y: 3.5}               # ... or a world position in metres
+fleet: {count: 4, agv: {max_speed: 1.2}}        # starts: zones or station names (optional)
+missions:
+  per_hour: {press: {dock: 20}, dock: {press: 20}}
+  dwell: 10
+duration: 3600
+```
+"""
+
+from __future__ import annotations
+
+from dataclasses import fields
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from agvtwin.errors import AgvtwinError, describe_validation_error
+from agvtwin.floor.example import example_map_path
+from agvtwin.floor.model import FloorModel, FloorOptions, load_floor
+from agvtwin.physical.model import AgvParams
+from agvtwin.sim.engine import SIM_PLANNERS, Setup, SimOptions
+from agvtwin.sim.missions import listed_missions, matrix_missions
+
+HEADINGS = {"E": 0, "S": 1, "W": 2, "N": 3}
+
+
+class ScenarioError(AgvtwinError):
+    """A scenario file is missing, not YAML, or does not describe a runnable scenario."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class FloorSpec(_Strict):
+    """The floor: a map file and how to cut it into zones."""
+
+    map: str = "example"
+    zone_size: Annotated[float, Field(gt=0)] = 1.0
+    wait: Annotated[float, Field(ge=0)] = 1.0
+    free_fraction: Annotated[float, Field(gt=0, le=1)] = 1.0
+    align: bool = False
+    largest_component: bool = True
+
+
+class StationSpec(_Strict):
+    """A named place: by zone ``[row, column]`` or by world position ``x``, ``y`` (metres)."""
+
+    name: Annotated[str, Field(min_length=1)]
+    kind: str = "station"
+    zone: tuple[int, int] | None = None
+    x: float | None = None
+    y: float | None = None
+
+    @model_validator(mode="after")
+    def _one_position(self) -> StationSpec:
+        if (self.zone is None) == (self.x is None or self.y is None):
+            raise ValueError("give either zone: [row, column] or both x and y")
+        return self
+
+
+class AgvSpec(_Strict):
+    """AGV parameters (any left out keep the MiR100-like defaults)."""
+
+    max_speed: Annotated[float, Field(gt=0)] = AgvParams.max_speed
+    acceleration: Annotated[float, Field(gt=0)] = AgvParams.acceleration
+    brake_deceleration: Annotated[float, Field(gt=0)] = AgvParams.brake_deceleration
+    lateral_acceleration: Annotated[float, Field(gt=0)] = AgvParams.lateral_acceleration
+    turn_rate: Annotated[float, Field(gt=0)] = AgvParams.turn_rate
+    footprint_radius: Annotated[float, Field(gt=0)] = AgvParams.footprint_radius
+    safety_gap: Annotated[float, Field(ge=0)] = AgvParams.safety_gap
+    can_spin: bool = AgvParams.can_spin
+    battery_wh: Annotated[float, Field(gt=0)] = AgvParams.battery_wh
+    idle_w: Annotated[float, Field(ge=0)] = AgvParams.idle_w
+    wh_per_m: Annotated[float, Field(ge=0)] = AgvParams.wh_per_m
+    charging_w: Annotated[float, Field(gt=0)] = AgvParams.charging_w
+
+
+class FleetSpec(_Strict):
+    """The fleet: how many AGVs, where they start (zones or station names; default: spread
+    over free zones that are not stations, by the seed), their heading and parameters."""
+
+    count: Annotated[int, Field(ge=1)] = 1
+    starts: list[tuple[int, int] | str] | None = None
+    heading: Literal["E", "S", "W", "N"] = "E"
+    agv: AgvSpec = AgvSpec()
+
+    @model_validator(mode="after")
+    def _starts_match(self) -> FleetSpec:
+        if self.starts is not None and len(self.starts) != self.count:
+            raise ValueError(f"{len(self.starts)} starts given for {self.count} AGVs")
+        return self
+
+
+class ListedMission(_Strict):
+    """One mission: released ``at`` seconds, picked up at ``origin``, delivered to ``to``."""
+
+    at: Annotated[float, Field(ge=0)] = 0.0
+    origin: str
+    destination: str
+
+
+class MissionSpec(_Strict):
+    """Missions: ``per_hour[origin][destination]`` (the origin/destination matrix), a
+    ``list``, or both; ``dwell`` seconds at each station."""
+
+    per_hour: dict[str, dict[str, Annotated[float, Field(ge=0)]]] = {}
+    listed: Annotated[list[ListedMission], Field(alias="list")] = []
+    dwell: Annotated[float, Field(ge=0)] = 10.0
+
+
+class Scenario(_Strict):
+    """A whole scenario file."""
+
+    name: str = "scenario"
+    description: str = ""
+    floor: FloorSpec = FloorSpec()
+    stations: list[StationSpec] = []
+    fleet: FleetSpec = FleetSpec()
+    missions: MissionSpec = MissionSpec()
+    planner: Literal[SIM_PLANNERS] = "epibt"  # type: ignore[valid-type]
+    seed: int = 0
+    duration: Annotated[float, Field(gt=0)] = 3600.0
+    dt: Annotated[float, Field(gt=0, le=1)] = 0.1
+    deadlock_after: Annotated[float, Field(gt=0)] = 120.0
+
+    @model_validator(mode="after")
+    def _names(self) -> Scenario:
+        names = [s.name for s in self.stations]
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise ValueError(f"station names must be unique; given twice: {', '.join(twice)}")
+        known = set(names)
+        used = {(a, "missions.per_hour") for a in self.missions.per_hour}
+        used |= {(b, "missions.per_hour") for row in self.missions.per_hour.values() for b in row}
+        used |= {(m.origin, "missions.list") for m in self.missions.listed}
+        used |= {(m.destination, "missions.list") for m in self.missions.listed}
+        used |= {(s, "fleet.starts") for s in self.fleet.starts or [] if isinstance(s, str)}
+        unknown = sorted(f"{n!r} ({where})" for n, where in used if n not in known)
+        if unknown:
+            raise ValueError(f"unknown station(s): {', '.join(unknown)}")
+        return self
+
+
+def shipped_scenarios() -> dict[str, Path]:
+    """The scenarios that ship with the package, by name."""
+    folder = resources.files("agvtwin") / "data" / "scenarios"
+    found: dict[str, Path] = {}
+    for entry in sorted(folder.iterdir(), key=lambda e: e.name):
+        if entry.name.endswith(".yaml"):
+            found[entry.name.removesuffix(".yaml")] = Path(str(entry))
+    return found
+
+
+def find_scenario(name_or_path: str) -> Path:
+    """A shipped scenario's file by name, or the given path."""
+    shipped = shipped_scenarios()
+    if name_or_path in shipped:
+        return shipped[name_or_path]
+    path = Path(name_or_path)
+    if not path.is_file():
+        raise ScenarioError(
+            f"{name_or_path}: no such scenario file, and not a shipped scenario "
+            f"({', '.join(shipped)}); see `agvtwin scenarios`"
+        )
+    return path
+
+
+def load_scenario(path: Path) -> Scenario:
+    """Read and validate a scenario file."""
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read the scenario ({exc.strerror})") from exc
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"{path}: not valid YAML ({exc})") from exc
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{path}: a scenario is a YAML mapping (name:, floor:, fleet:, ...)")
+    try:
+        return Scenario.model_validate(raw)
+    except ValidationError as exc:
+        raise ScenarioError(describe_validation_error(str(path), exc)) from exc
+
+
+def map_path(scenario: Scenario, base: Path) -> Path:
+    """The scenario's map file (``example``: the built-in factory floor)."""
+    if scenario.floor.map == "example":
+        return example_map_path()
+    path = Path(scenario.floor.map)
+    return path if path.is_absolute() else base / path
+
+
+def resolve(
+    scenario: Scenario,
+    base: Path,
+    agvs: int | None = None,
+    duration: float | None = None,
+    seed: int | None = None,
+    planner: str | None = None,
+) -> tuple[Setup, SimOptions, FloorModel]:
+    """The engine's setup and options for a scenario (maps relative to ``base``), with
+    command-line overrides of the fleet size, duration, seed and planner."""
+    f = scenario.floor
+    floor = load_floor(
+        map_path(scenario, base),
+        FloorOptions(
+            zone_size=f.zone_size, free_fraction=f.free_fraction, wait=f.wait, align=f.align,
+            largest_component=f.largest_component,
+        ),
+    )  # fmt: skip
+    graph = floor.graph
+    stations: dict[str, tuple[int, int]] = {}
+    for s in scenario.stations:
+        if s.zone is not None:
+            stations[s.name] = (int(s.zone[0]), int(s.zone[1]))
+        else:
+            assert s.x is not None and s.y is not None  # the model checks one of the two is given
+            za, zb = graph.geometry.locate(s.x, s.y)
+            stations[s.name] = (int(za), int(zb))
+    for name, (a, b) in stations.items():
+        rows, cols = graph.shape
+        if not (0 <= a < rows and 0 <= b < cols and graph.free[a, b]):
+            raise ScenarioError(
+                f"station {name!r} is in zone ({a}, {b}), which is not a free zone of the floor "
+                f"({rows} x {cols} zones of {f.zone_size:g} m)"
+            )
+    seed = scenario.seed if seed is None else seed
+    count = scenario.fleet.count if agvs is None else agvs
+    starts = _starts(scenario, stations, graph.free, count, seed, agvs is not None)
+    params = AgvParams(
+        **{fl.name: getattr(scenario.fleet.agv, fl.name) for fl in fields(AgvParams)}
+    )
+    duration = scenario.duration if duration is None else duration
+    per_hour = scenario.missions.per_hour
+    missions = matrix_missions(per_hour, duration, seed) if per_hour else []
+    listed = [(m.at, m.origin, m.destination) for m in scenario.missions.listed]
+    missions = listed_missions([(m.release, m.origin, m.destination) for m in missions] + listed)
+    setup = Setup(
+        graph, stations, starts, [HEADINGS[scenario.fleet.heading]] * count, params, missions
+    )
+    options = SimOptions(
+        dt=scenario.dt, duration=duration, dwell=scenario.missions.dwell,
+        deadlock_after=scenario.deadlock_after, planner=planner or scenario.planner, seed=seed,
+    )  # fmt: skip
+    return setup, options, floor
+
+
+def _starts(
+    scenario: Scenario,
+    stations: dict[str, tuple[int, int]],
+    free: np.ndarray[Any, np.dtype[np.bool_]],
+    count: int,
+    seed: int,
+    resized: bool,
+) -> list[tuple[int, int]]:
+    given = scenario.fleet.starts
+    if given is not None and not resized:
+        return [stations[s] if isinstance(s, str) else (int(s[0]), int(s[1])) for s in given]
+    spare = free.copy()
+    for a, b in stations.values():
+        spare[a, b] = False
+    zones = np.argwhere(spare)
+    if count > len(zones):
+        raise ScenarioError(
+            f"{count} AGVs do not fit on the {len(zones)} free zones that are not stations"
+        )
+    pick = np.sort(np.random.default_rng(seed).choice(len(zones), size=count, replace=False))
+    return [(int(a), int(b)) for a, b in zones[pick]]

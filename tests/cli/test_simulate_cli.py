@@ -1,0 +1,37 @@
+"""``agvtwin simulate`` and ``agvtwin scenarios`` from the command line."""
+
+import json
+
+from tests.cli.test_floor_cli import run
+
+
+def test_simulate_writes_the_figures_and_the_trajectories(monkeypatch, capsys, tmp_path) -> None:
+    out, record = tmp_path / "m.json", tmp_path / "r.csv"
+    code, text, _ = run(
+        monkeypatch, capsys, "simulate", "--duration", "60", "--agvs", "3",
+        "--out", str(out), "--record", str(record), "--record-every", "1",
+    )  # fmt: skip
+    assert code == 0 and "collisions" in text
+    figures = json.loads(out.read_text())
+    for key in ("sim_seconds", "wall_seconds", "agvs", "missions_completed", "throughput_per_hour",
+                "mean_mission_seconds", "p95_mission_seconds", "distance_m", "energy_wh",
+                "collisions", "safety_stops", "deadlocks", "zone_occupancy"):  # fmt: skip
+        assert key in figures
+    assert figures["agvs"] == 3 and figures["sim_seconds"] == 60 and figures["collisions"] == 0
+    lines = record.read_text().splitlines()
+    assert lines[0] == "t,agv,x,y,yaw,v,charge_wh" and len(lines) == 1 + 61 * 3  # t = 0, 1, ..., 60
+
+
+def test_a_bad_scenario_file_exits_2_with_its_path_and_no_traceback(
+    monkeypatch, capsys, tmp_path
+) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("fleet:\n  count: -3\n")
+    code, _, err = run(monkeypatch, capsys, "simulate", str(bad))
+    assert code == 2 and "fleet.count" in err and str(bad) in err
+    assert "Traceback" not in err
+
+
+def test_scenarios_lists_the_shipped_ones(monkeypatch, capsys) -> None:
+    code, text, _ = run(monkeypatch, capsys, "scenarios")
+    assert code == 0 and "example-factory" in text and "aws-warehouse" in text

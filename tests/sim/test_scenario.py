@@ -1,0 +1,67 @@
+"""Scenario files: the shipped ones load and resolve; bad ones are refused with their path."""
+
+from pathlib import Path
+
+import pytest
+
+from agvtwin.sim.scenario import (
+    ScenarioError,
+    find_scenario,
+    load_scenario,
+    resolve,
+    shipped_scenarios,
+)
+
+
+def test_both_shipped_scenarios_resolve_to_runnable_setups() -> None:
+    shipped = shipped_scenarios()
+    assert {"example-factory", "aws-warehouse"} <= set(shipped)
+    for name, agvs in [("example-factory", 8), ("aws-warehouse", 20)]:
+        path = shipped[name]
+        setup, options, _ = resolve(load_scenario(path), path.parent)
+        assert len(setup.starts) == agvs and len(set(setup.starts)) == agvs
+        assert setup.missions and options.duration == 3600
+        for a, b in [*setup.stations.values(), *setup.starts]:
+            assert setup.graph.free[a, b]
+
+
+def test_overrides_resize_the_fleet_and_shorten_the_run() -> None:
+    path = find_scenario("example-factory")
+    setup, options, _ = resolve(load_scenario(path), path.parent, agvs=3, duration=60, seed=4)
+    assert len(setup.starts) == 3 and options.duration == 60 and options.seed == 4
+    assert all(m.release < 60 for m in setup.missions)
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("fleet: {count: 0}", "fleet.count: Input should be greater than or equal to 1"),
+        ("fleet: {agv: {max_speed: -1}}", "fleet.agv.max_speed: Input should be greater than 0"),
+        ("fleet: {speed: 2}", "fleet.speed: Extra inputs are not permitted"),
+        ("stations: [{name: a}]", "stations[0]: Value error, give either zone"),
+        ("missions: {per_hour: {a: {b: 1}}}", "unknown station(s): 'a' (missions.per_hour)"),
+        ("- just a list", "a scenario is a YAML mapping"),
+        ("fleet: {count: [", "not valid YAML"),
+    ],
+)
+def test_a_bad_scenario_names_what_is_wrong_and_where(tmp_path, text, message) -> None:
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(_write(tmp_path, text))
+    assert message in str(info.value) and str(tmp_path / "s.yaml") in str(info.value)
+
+
+def test_a_station_off_the_floor_is_refused(tmp_path) -> None:
+    path = _write(tmp_path, "stations: [{name: wall, zone: [0, 27]}]")  # inside a wall
+    with pytest.raises(ScenarioError, match="station 'wall' is in zone"):
+        resolve(load_scenario(path), tmp_path)
+
+
+def test_an_unknown_scenario_name_lists_the_shipped_ones() -> None:
+    with pytest.raises(ScenarioError, match="example-factory"):
+        find_scenario("no-such-scenario")
