@@ -88,3 +88,22 @@ def test_a_cycle_of_agvs_moving_into_each_others_zones_waits() -> None:
     assert out.tolist() == [0, 1, 2, 7, 8]
     # an AGV moving into the zone of one that stays must wait, and so must its follower
     assert break_cycles(front, np.array([1, 1, 1, 3, 7])).tolist() == [0, 1, 2, 3, 7]
+
+
+def test_stuck_agvs_far_apart_get_escapes_at_the_same_time() -> None:
+    # two one-lane corridors, each with a passing bay at its west end and two AGVs head-on
+    layout = ["#.#######", ".........", "#########", "#.#######", "........."]
+    stations = {"w1": (1, 0), "e1": (1, 8), "w2": (4, 0), "e2": (4, 8)}
+    missions = listed_missions(
+        [(0.0, "e1", "w1"), (0.0, "w1", "e1"), (0.0, "e2", "w2"), (0.0, "w2", "e2")] * 2
+    )
+    setup = Setup(
+        floor(layout), stations, [(1, 1), (1, 7), (4, 1), (4, 7)], [0] * 4, AgvParams(), missions
+    )
+    sim = Simulation(setup, SimOptions(duration=240.0, dwell=2.0))
+    together = 0
+    while sim.ticks < 2400:
+        sim.tick()
+        together = max(together, len(sim.planner.running))
+    assert together == 2 and sim.metrics.missions_completed == 8
+    assert sim.metrics.collisions == 0 and sim.metrics.deadlocks == 0

@@ -1,7 +1,7 @@
 """``agvtwin bench sim``: how much faster than real time the simulation runs.
 
 On a generated 200 x 200-zone floor (1 m zones: storage blocks between two-zone aisles,
-stations along the aisles) with 10, 100 and 1,000 AGVs at dt = 0.1 s, it measures the
+a station per 5 AGVs along the aisles) with 10, 100 and 1,000 AGVs at dt = 0.1 s, it measures the
 real-time factor (simulated seconds per wall second) of the physical layer alone (kinematics,
 safety stop and contact check for the fleet) and of the whole stack (missions, planner,
 maneuvers, physics). The goal: the whole stack with 1,000 AGVs at least 100 times faster than
@@ -24,7 +24,9 @@ from agvtwin.sim.missions import matrix_missions
 
 SIZE = 200
 BLOCK = (2, 8)  # storage block rows x columns, with aisles of two zones around it
-STATIONS = 40
+AGVS_PER_STATION = 5
+"""Stations grow with the fleet (at least 10): with 40 stations for 1,000 AGVs, stations were
+busier than a 10 s dwell allows and AGVs queued at them for minutes."""
 MISSIONS_PER_AGV_HOUR = 12.0
 
 
@@ -54,7 +56,7 @@ def setup_for(agvs: int, duration: float, seed: int = 0) -> Setup:
     """The benchmark's setup: the generated floor, stations, AGVs spread over it, and a
     mission matrix that keeps every AGV busy (``MISSIONS_PER_AGV_HOUR`` each)."""
     graph = generated_floor()
-    stations = _stations(graph, STATIONS, seed)
+    stations = _stations(graph, max(10, agvs // AGVS_PER_STATION), seed)
     names = sorted(stations)
     rate = MISSIONS_PER_AGV_HOUR * agvs / (len(names) * (len(names) - 1))
     matrix = {a: {b: rate for b in names if b != a} for a in names}

@@ -170,6 +170,8 @@ class EpibtPlanner:
     """
 
     name = "epibt"
+    ESCAPES = 1
+    """Escapes that may run at once (in regions apart from each other)."""
     STALL = 32
     """Steps an AGV with a target may go without getting nearer before an escape is planned."""
     RESTLESS = True
@@ -226,7 +228,7 @@ class EpibtPlanner:
         self.still = np.zeros(n_agents, dtype=np.int64)
         self.last_target = np.full(n_agents, -1, dtype=np.int64)
         self.best = np.zeros(n_agents, dtype=np.int64)
-        self.escape: Escape | None = None
+        self.running: list[Escape] = []
         self.escapes = 0
         self.deadlocks = 0
         self._compile()
@@ -260,9 +262,7 @@ class EpibtPlanner:
         after_slot[more] = self.tables.slots(goals.after[more])
         slot = self.tables.slots(targets)  # second: these rows must be there, whatever the pool
         to_go = self.tables.rows[slot, states if self.tables.turning else vertices]
-        running = self.escape
-        escape, blocked = self._escape(vertices, targets, to_go, deadline)
-        started = escape is not None and escape is not running
+        running, blocked, started = self._escape(vertices, targets, to_go, deadline)
         # Last step's operations, one step on, still fit together: start from them when the
         # fleet did what was planned (else, e.g. after a late step, or when an escape has just
         # closed its region, from everyone waiting, which always fits).
@@ -275,7 +275,7 @@ class EpibtPlanner:
             self.tables.rows, self.tables.turning, slot, after_slot, self.desire, self.cand,
             self.n_cand, self.moving, (targets != vertices) & self.RESTLESS,
         )  # fmt: skip
-        if escape is not None:  # its AGVs follow their plan; nobody else enters its region
+        for escape in running:  # its AGVs follow their plan; nobody else enters its region
             self.n_cand[escape.agents] = 0
             self.desire[escape.agents] = 0
         key = to_go.astype(np.float64) + goals.rest + self.tie
@@ -297,7 +297,7 @@ class EpibtPlanner:
                 break
             last = now
         first = self.ops[self.desire, 0].astype(np.int8)
-        if escape is not None:
+        for escape in running:
             first[escape.agents] = escape.actions(
                 self.lattice.nbr, vertices, headings, self.turning
             )
@@ -311,9 +311,10 @@ class EpibtPlanner:
         targets: NDArray[np.int32],
         to_go: NDArray[np.int32],
         deadline: float | None,
-    ) -> tuple[Escape | None, NDArray[np.int32]]:
-        """The escape running this step (starting one for the AGV stuck longest, if any has
-        been for :attr:`STALL` steps), and the vertices it keeps the others out of.
+    ) -> tuple[list[Escape], NDArray[np.int32], bool]:
+        """The escapes running this step (starting one for the AGV stuck longest, if any has
+        been for :attr:`STALL` steps and fewer than :attr:`ESCAPES` run), the vertices they keep
+        the others out of, and whether one has just started.
 
         Stuck means no progress, not no motion: an AGV that shuttles back and forth without
         ever getting nearer its target than it has been is as stuck as one that stands still.
@@ -322,14 +323,16 @@ class EpibtPlanner:
         self.best = np.where(progress, to_go, self.best)
         self.still = np.where(progress, 0, self.still + 1)
         self.last_target = targets.astype(np.int64)
-        if self.escape is not None and self.escape.done(vertices):
-            self.escape = None
-        if self.escape is None:
+        self.running = [e for e in self.running if not e.done(vertices)]
+        started = False
+        if len(self.running) < self.ESCAPES:
             waiting = np.where(vertices != targets, self.still, -1)
+            for e in self.running:
+                waiting[e.agents] = -1
             worst = int(np.argmax(waiting)) if waiting.size else 0
             if waiting.size and waiting[worst] >= self.STALL:
                 left = self.think if deadline is None else deadline - time.perf_counter()
-                self.escape = plan_escape(
+                escape = plan_escape(
                     self.lattice,
                     vertices,
                     worst,
@@ -341,11 +344,14 @@ class EpibtPlanner:
                     first=not math.isfinite(self.think),  # no clock: the same plan on any machine
                 )
                 self.still[worst] = 0  # found or not: not again before another STALL steps
-                if self.escape is not None:
+                taken = np.concatenate([e.region for e in self.running] + [np.empty(0, np.int32)])
+                if escape is not None and not np.isin(escape.region, taken).any():
+                    self.running.append(escape)
                     self.escapes += 1
-        if self.escape is None:
-            return None, np.empty(0, dtype=np.int32)
-        return self.escape, self.escape.region
+                    started = True
+        regions = [e.region for e in self.running]
+        blocked = np.concatenate(regions) if regions else np.empty(0, dtype=np.int32)
+        return self.running, blocked.astype(np.int32), started
 
 
 def _width(lattice: Lattice) -> int:

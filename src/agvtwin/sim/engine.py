@@ -81,6 +81,8 @@ would be 625, five times the planning time for little gain)."""
 STALL_STEPS = 8
 """Plan steps without getting nearer its station after which an AGV gets an escape (plan
 steps are slower than LoRR steps: each waits for the fleet to drive one zone)."""
+ESCAPES = 4
+"""Escapes that may run at once in different parts of the floor (LoRR runs one)."""
 IDLE = -1
 TURNS = (Kind.LEFT, Kind.RIGHT)
 """The ``kind`` of an AGV at a zone centre with nothing to do."""
@@ -205,6 +207,11 @@ class Simulation:
                 if name not in self.stations:
                     raise ParameterError(f"mission {m.id} names an unknown station {name!r}")
         self.tables = DistanceTables(self.lattice)
+        for a, b in sorted({(m.origin, m.destination) for m in setup.missions}):
+            if self.tables.row(self.stations[b])[self.stations[a]] >= UNREACHABLE:
+                raise ParameterError(
+                    f"missions go from station {a!r} to {b!r}, which no way connects on this floor"
+                )
         if options.planner == "epibt":
             # no clock (think=inf, 3 sweeps): the same plans on any machine
             self.planner: EpibtPlanner | PaperPlanner = EpibtPlanner(
@@ -212,6 +219,7 @@ class Simulation:
                 tables=self.tables, think=math.inf, sweeps=3, acyclic=True,
             )  # fmt: skip
             self.planner.STALL = STALL_STEPS
+            self.planner.ESCAPES = ESCAPES
             # waiting costs a real AGV nothing, a move back and forth a stop, a spin and a
             # start: AGVs wait for their way to open instead of shuttling (unlike on LoRR)
             self.planner.RESTLESS = False
@@ -402,18 +410,21 @@ class Simulation:
             self.waiting.append(self.future.popleft())
             self.metrics.missions_released += 1
         free = np.flatnonzero(~self.working)
+        unserved: deque[Mission] = deque()  # no free AGV can reach their origin now
         while self.waiting and free.size:
             m = self.waiting.popleft()
             row = self.tables.row(self.stations[m.origin])
             k = int(np.argmin(row[self.front[free]]))  # the nearest free AGV (lowest index on ties)
             best = int(free[k])
             if row[self.front[best]] >= UNREACHABLE:
-                raise ParameterError(f"station {m.origin!r} cannot be reached by the fleet")
+                unserved.append(m)
+                continue
             self.mission[best] = m
             self.working[best] = True
             self.nearer_at[best] = self.t
             self.phase[best] = 0
             free = np.delete(free, k)
+        self.waiting.extendleft(reversed(unserved))  # in release order, first in line
 
     # the first layer -------------------------------------------------------------------------
 
