@@ -35,3 +35,11 @@ def test_a_bad_scenario_file_exits_2_with_its_path_and_no_traceback(
 def test_scenarios_lists_the_shipped_ones(monkeypatch, capsys) -> None:
     code, text, _ = run(monkeypatch, capsys, "scenarios")
     assert code == 0 and "example-factory" in text and "aws-warehouse" in text
+
+
+def test_an_output_into_a_missing_folder_is_refused_before_the_run(
+    monkeypatch, capsys, tmp_path
+) -> None:
+    missing = tmp_path / "nowhere" / "m.json"
+    code, _, err = run(monkeypatch, capsys, "simulate", "--duration", "1", "--out", str(missing))
+    assert code == 2 and "does not exist" in err and "Traceback" not in err

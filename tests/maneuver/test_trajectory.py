@@ -34,11 +34,11 @@ def test_a_straight_crosses_the_zone_and_start_and_stop_use_its_centre() -> None
 def test_a_footprint_leaves_and_reaches_zones_where_the_geometry_says() -> None:
     (m,), _ = transition(Place.W, E, E)
     p = primitive(m, CENTRE, SIZE)
-    assert release_at(p, 0.45, SIZE) == pytest.approx(0.45)
-    assert need_at(p, 0.45, SIZE) == pytest.approx(0.55)
+    assert release_at(p, 0.45) == pytest.approx(0.45)
+    assert need_at(p, 0.45) == pytest.approx(0.55)
     (t,), _ = transition(Place.W, E, S)
     turn = primitive(t, CENTRE, SIZE)
-    assert 0 < need_at(turn, 0.45, SIZE) < release_at(turn, 0.45, SIZE) < turn.length
+    assert 0 < need_at(turn, 0.45) < release_at(turn, 0.45) < turn.length
 
 
 def test_speed_profile_keeps_to_speed_acceleration_and_lateral_limits() -> None:
@@ -53,8 +53,9 @@ def test_speed_profile_keeps_to_speed_acceleration_and_lateral_limits() -> None:
             step = [(1, 0), (0, -1), (-1, 0), (0, 1)][nxt]
             centre = (centre[0] + step[0], centre[1] + step[1])
     vmax, acc, lat = 1.5, 0.5, 0.5
-    prof = speed_profile(chain, 0.0, 0.0, vmax, acc, lat)
+    prof = speed_profile(chain, 0.0, 0.0, vmax, acc, lat, turn_rate=1.0)
     assert prof.v.max() <= vmax + 1e-9
+    assert prof.limit.min() == pytest.approx(0.35)  # 0.7 of 1 rad/s in a 0.5 m turn
     assert prof.v[0] == 0 and prof.v[-1] == 0
     assert np.all(prof.v <= prof.limit + 1e-9)  # including 0.5 m/s in the 0.5 m turns
     dv2 = np.abs(np.diff(prof.v**2))

@@ -1,9 +1,12 @@
 """The whole stack in one process: plans, maneuvers and physics stay consistent."""
 
+import time
+
 import numpy as np
 import pytest
 
 from agvtwin.errors import ParameterError
+from agvtwin.maneuver.machine import Kind
 from agvtwin.physical import AgvParams, contacts
 from agvtwin.sim.engine import Setup, SimOptions, Simulation
 from agvtwin.sim.missions import listed_missions, matrix_missions
@@ -13,19 +16,46 @@ from tests.planning.conftest import floor
 
 
 def _run(layout, stations, starts, missions, duration=300.0, planner="epibt", params=None):
+    """Run tick by tick and check the execution layer's promises at every tick: each AGV's
+    footprint lies only over free zones that the AGV holds (heads their queue), no two
+    footprints touch, and no AGV drives faster than its maneuver allows."""
     setup = Setup(
         floor(layout), stations, starts, [0] * len(starts), params or AgvParams(), missions
     )
     sim = Simulation(setup, SimOptions(duration=duration, planner=planner, dwell=2.0))
-    _rows, cols = setup.graph.shape
+    free = setup.graph.free
+    radius = sim.params.footprint_radius
     worst = 0
     while sim.ticks < round(duration / sim.options.dt):
         sim.tick()
-        a = np.floor(-sim.state.y / 1.0).astype(int)
-        b = np.floor(sim.state.x / 1.0).astype(int)
-        worst = max(worst, np.bincount(a * cols + b).max())  # AGV centres per zone
+        x, y = sim.state.x, sim.state.y
+        for i in range(sim.n):
+            for a, b in _under(x[i], y[i], radius, free.shape):
+                assert free[a, b], f"AGV {i} reaches into a wall zone {(a, b)} at {sim.t:.1f} s"
+                v = sim.lattice.vertex_of_zone[a * free.shape[1] + b]
+                assert sim.head[v] == i, f"AGV {i} reaches into {(a, b)} unheld at {sim.t:.1f} s"
+        turning = np.isin(sim.kind, [int(Kind.LEFT), int(Kind.RIGHT)])
+        assert np.all(sim.state.v[turning] <= sim.limit[turning] + 0.05)
+        assert np.all(sim.state.v <= sim.params.max_speed + 1e-9)
+        cells = np.floor(-y).astype(int) * free.shape[1] + np.floor(x).astype(int)
+        worst = max(worst, np.bincount(cells).max())  # AGV centres per zone
         assert contacts(sim.state, sim.params) == 0
     return sim, worst
+
+
+def _under(x: float, y: float, radius: float, shape: tuple[int, int]) -> list[tuple[int, int]]:
+    """The 1 m zones a circle overlaps (grid frame: zone (a, b) spans x in [b, b+1], y in
+    [-(a+1), -a])."""
+    a0, b0 = int(np.floor(-y)), int(np.floor(x))
+    out = []
+    for a in range(a0 - 1, a0 + 2):
+        for b in range(b0 - 1, b0 + 2):
+            dx = max(b - x, 0.0, x - (b + 1))
+            dy = max(-(a + 1) - y, 0.0, y + a)
+            if dx * dx + dy * dy < radius * radius - 1e-9:
+                assert 0 <= a < shape[0] and 0 <= b < shape[1], "off the floor"
+                out.append((a, b))
+    return out
 
 
 def test_agvs_pass_each_other_through_a_one_lane_corridor_without_contact() -> None:
@@ -62,6 +92,24 @@ def test_the_paper_baseline_deadlocks_head_on_in_a_corridor_and_the_monitor_coun
     sim, worst = _run(layout, stations, [(1, 1), (1, 7)], missions, 300.0, "paper")
     assert worst == 1 and sim.metrics.collisions == 0
     assert sim.metrics.deadlocks >= 1 and sim.metrics.missions_completed < 2
+
+
+def test_a_run_with_escapes_is_the_same_on_a_slow_machine(monkeypatch) -> None:
+    layout = ["#.#######", "........."]
+    stations = {"west": (1, 0), "east": (1, 8)}
+    missions = listed_missions([(0.0, "east", "west"), (0.0, "west", "east")] * 2)
+    first, _ = _run(layout, stations, [(1, 1), (1, 7)], missions, 240.0)
+    assert first.planner.escapes >= 1
+    clock = [0.0]
+
+    def racing() -> float:  # every reading of the clock ten seconds later than the last
+        clock[0] += 10.0
+        return clock[0]
+
+    monkeypatch.setattr(time, "perf_counter", racing)
+    again, _ = _run(layout, stations, [(1, 1), (1, 7)], missions, 240.0)
+    assert np.array_equal(first.state.x, again.state.x)
+    assert first.metrics.mission_seconds == again.metrics.mission_seconds
 
 
 def test_the_same_seed_gives_the_same_run() -> None:
@@ -107,3 +155,14 @@ def test_stuck_agvs_far_apart_get_escapes_at_the_same_time() -> None:
         together = max(together, len(sim.planner.running))
     assert together == 2 and sim.metrics.missions_completed == 8
     assert sim.metrics.collisions == 0 and sim.metrics.deadlocks == 0
+
+
+def test_time_steps_longer_than_the_controller_is_tuned_for_are_refused() -> None:
+    with pytest.raises(ParameterError, match=r"at most 0\.1 s"):
+        SimOptions(dt=0.2)
+
+
+def test_agvs_that_cannot_turn_on_the_spot_are_refused() -> None:
+    setup = Setup(floor(["...."]), {}, [(0, 0)], [0], AgvParams(can_spin=False), [])
+    with pytest.raises(ParameterError, match="turn on the spot"):
+        Simulation(setup)

@@ -45,6 +45,8 @@ def _write(tmp_path: Path, text: str) -> Path:
         ("fleet: {agv: {max_speed: -1}}", "fleet.agv.max_speed: Input should be greater than 0"),
         ("fleet: {speed: 2}", "fleet.speed: Extra inputs are not permitted"),
         ("stations: [{name: a}]", "stations[0]: Value error, give either zone"),
+        ("stations: [{name: a, zone: [1, 1], x: 2}]", "stations[0]: Value error, give either"),
+        ("dt: 0.5", "dt: Input should be less than or equal to 0.1"),
         ("missions: {per_hour: {a: {b: 1}}}", "unknown station(s): 'a' (missions.per_hour)"),
         ("- just a list", "a scenario is a YAML mapping"),
         ("fleet: {count: [", "not valid YAML"),

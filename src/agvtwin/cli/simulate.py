@@ -75,6 +75,11 @@ def simulate_command(
         raise ParameterError(f"unknown --planner {planner!r}; choose {', '.join(SIM_PLANNERS)}")
     if not record_every > 0:
         raise ParameterError(f"--record-every must be > 0 seconds, got {record_every}")
+    for name, target in (("--out", out), ("--record", record), ("--heatmap", heatmap)):
+        if target is not None and not target.parent.is_dir():
+            raise ParameterError(
+                f"{name} {target}: the folder {target.parent} does not exist; create it first"
+            )
     path = find_scenario(scenario)
     spec = load_scenario(path)
     setup, options, _ = resolve(spec, path.parent, agvs, duration, seed, planner)

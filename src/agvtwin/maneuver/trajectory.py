@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from agvtwin.maneuver.machine import Kind, Maneuver, opposite
+from agvtwin.maneuver.machine import Kind, Maneuver
 
 UNIT = np.array([(1.0, 0.0), (0.0, -1.0), (-1.0, 0.0), (0.0, 1.0)])
 """Unit vector of each heading E, S, W, N in the grid frame."""
@@ -92,12 +92,7 @@ def primitive(maneuver: Maneuver, centre: tuple[float, float], size: float) -> P
     return Primitive(kind, ex, ey, yaw, math.pi * half / 2, sign / half, 0.0)
 
 
-def entry_border(maneuver: Maneuver) -> int:
-    """The side of the zone (0 E .. 3 N) the maneuver begins on (for through maneuvers)."""
-    return opposite(maneuver.heading)
-
-
-def release_at(p: Primitive, radius: float, size: float) -> float:
+def release_at(p: Primitive, radius: float) -> float:
     """Metres along a maneuver that begins on a border after which an AGV of footprint
     ``radius`` has wholly left the zone behind that border (0 for maneuvers that begin at
     the centre)."""
@@ -109,7 +104,7 @@ def release_at(p: Primitive, radius: float, size: float) -> float:
     return r * math.asin(min(1.0, radius / r))
 
 
-def need_at(p: Primitive, radius: float, size: float) -> float:
+def need_at(p: Primitive, radius: float) -> float:
     """Metres along a maneuver that ends on a border after which an AGV of footprint
     ``radius`` reaches into the zone beyond it (the primitive's length for maneuvers that
     end at the centre)."""
@@ -121,12 +116,21 @@ def need_at(p: Primitive, radius: float, size: float) -> float:
     return r * math.acos(min(1.0, radius / r))
 
 
-def speed_limit(p: Primitive, max_speed: float, lateral_acceleration: float) -> float:
+TURN_HEADROOM = 0.7
+"""Share of the AGV's turn rate a turn may use at speed: the rest is for the controller to
+correct with (at the full turn rate an AGV drifts out of its turn by up to 9 cm)."""
+
+
+def speed_limit(
+    p: Primitive, max_speed: float, lateral_acceleration: float, turn_rate: float = math.inf
+) -> float:
     """The highest speed on a primitive: the maximum speed, less in a turn so that
-    ``v^2 * curvature`` stays within the lateral acceleration."""
+    ``v^2 * curvature`` stays within the lateral acceleration and ``v * curvature`` within
+    :data:`TURN_HEADROOM` of the turn rate."""
     if p.curvature == 0.0:
         return max_speed
-    return min(max_speed, math.sqrt(lateral_acceleration / abs(p.curvature)))
+    k = abs(p.curvature)
+    return min(max_speed, math.sqrt(lateral_acceleration / k), TURN_HEADROOM * turn_rate / k)
 
 
 @dataclass(frozen=True)
@@ -154,17 +158,19 @@ def speed_profile(
     acceleration: float,
     lateral_acceleration: float,
     step: float = 0.01,
+    turn_rate: float = math.inf,
 ) -> Profile:
     """The fastest speed profile along ``chain`` (spins and waits contribute no distance)
     that starts at ``v_in``, ends at ``v_out`` and never exceeds the maximum speed, the
-    lateral acceleration in turns or ``acceleration`` (speeding up or braking)."""
+    lateral acceleration and the turn rate's share in turns (:func:`speed_limit`) or
+    ``acceleration`` (speeding up or braking)."""
     lengths = np.array([p.length for p in chain], dtype=np.float64)
     total = float(lengths.sum())
     k = max(2, math.ceil(total / step) + 1)
     s = np.linspace(0.0, total, k)
     ends = np.cumsum(lengths)
     which = np.minimum(np.searchsorted(ends, s, side="left"), len(chain) - 1)
-    limits = np.array([speed_limit(p, max_speed, lateral_acceleration) for p in chain])
+    limits = np.array([speed_limit(p, max_speed, lateral_acceleration, turn_rate) for p in chain])
     limit = limits[which]
     # a sample on the border between two primitives keeps to the lower of their limits
     at_joint = np.isin(np.round(s, 9), np.round(ends[:-1], 9))
@@ -195,8 +201,9 @@ def reference(
     dt: float = 0.1,
 ) -> dict[str, NDArray[np.float64]]:
     """The reference trajectory of ``chain`` sampled every ``dt`` seconds: ``t``, ``x``,
-    ``y``, ``yaw`` and ``v``. The AGV stands still for a spin (which turns at ``turn_rate``)
-    or a wait, so the moves around one end and begin at rest."""
+    ``y``, ``yaw`` and ``v``. The AGV stands still for a spin (which turns at ``turn_rate``;
+    a wait takes no time here: how long it lasts is the caller's), so the moves around one
+    end and begin at rest."""
     runs: list[list[Primitive]] = []  # moving primitives grouped; each spin or wait alone
     for p in chain:
         still = p.kind in (Kind.SPIN, Kind.WAIT)
@@ -217,7 +224,9 @@ def reference(
             continue
         start = v_in if j == 0 else 0.0
         end = v_out if j == len(runs) - 1 else 0.0
-        prof = speed_profile(run, start, end, max_speed, acceleration, lateral_acceleration)
+        prof = speed_profile(
+            run, start, end, max_speed, acceleration, lateral_acceleration, turn_rate=turn_rate
+        )
         ends = np.cumsum([p.length for p in run])
         for tau in np.arange(0.0, prof.t[-1], dt):
             sigma = float(np.interp(tau, prof.t, prof.s))

@@ -201,6 +201,9 @@ class Scheduler:
         return cost
 
     def _greedy(self, vertex: NDArray[np.int32], step: int) -> None:
+        # Greedy never takes a task back, so every holder counts against the active cap (the
+        # matching counts only opened tasks: it reassigns the rest every step). Under the cap
+        # the lowest-numbered free AGVs take tasks, wherever they are.
         board = self.board
         free = np.flatnonzero(board.task_of < 0)
         held = board.task_of.size - free.size

@@ -13,6 +13,7 @@ rest of the fleet stays out of the region meanwhile. The region grows until a pl
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -31,6 +32,9 @@ TIME_LIMIT = 0.25
 """Seconds all LaCAM attempts of one escape may take together (at most)."""
 IMPROVE = 0.02
 """Seconds LaCAM* may shorten its first plan (a short escape frees the region sooner)."""
+FIRST_ITERS = 50_000
+"""LaCAM iterations an escape may take when it must not depend on the clock (the regions are
+small: at most :data:`MAX_GROUP` AGVs)."""
 MAX_GROUP = 8
 """At most this many AGVs in an escape: more around one stuck AGV is congestion, not a
 corridor or a dead end, and freezing their region costs the fleet more than it gains
@@ -117,9 +121,9 @@ def plan_escape(
     allows (which helps them too, and keeps the problem solvable where "everyone back to
     where they were" is not: two AGVs cannot trade places across one passing bay), then,
     failing that, back to where they stand. ``acyclic``: no step moves AGVs in a cycle
-    (see :func:`agvtwin.planning.lacam.plan_lacam`). ``first``: the first plan found, not
-    the best found in :data:`IMPROVE` seconds, so that the result does not depend on the
-    machine's speed.
+    (see :func:`agvtwin.planning.lacam.plan_lacam`). ``first``: the first plan found within
+    :data:`FIRST_ITERS` search iterations, with no clock at all, so that the result is the
+    same on any machine (else the best found within the time limit).
     """
     nbr = lattice.nbr
     v_count = lattice.n_vertices
@@ -131,7 +135,7 @@ def plan_escape(
     near = _multi_source(nbr, path)  # hops from the path
     agent_at = np.full(v_count, -1, dtype=np.int64)
     agent_at[vertices] = np.arange(vertices.size)
-    deadline = time.perf_counter() + min(time_limit, TIME_LIMIT)
+    deadline = math.inf if first else time.perf_counter() + min(time_limit, TIME_LIMIT)
     for margin in MARGINS:
         region = np.flatnonzero(near <= margin).astype(np.int32)
         group = agent_at[region]
@@ -151,8 +155,9 @@ def plan_escape(
             if (dist[np.arange(group.size), starts_l] >= UNREACHABLE).any():
                 continue
             out = plan_lacam(
-                sub.nbr, dist, starts_l, goals_l, left, seed, star=not first,
-                improve_for=IMPROVE, acyclic=acyclic,
+                sub.nbr, dist, starts_l, goals_l, math.inf if first else left, seed,
+                star=not first, improve_for=IMPROVE, acyclic=acyclic,
+                max_iters=FIRST_ITERS if first else None,
             )  # fmt: skip
             if out.solved and out.configs is not None:
                 return Escape(group, region, region[out.configs], stuck, target)

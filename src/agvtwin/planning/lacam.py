@@ -447,11 +447,14 @@ def plan_lacam(
     star: bool = True,
     improve_for: float | None = None,
     acyclic: bool = False,
+    max_iters: int | None = None,
 ) -> LacamOutcome:
     """Run LaCAM* (or plain LaCAM with ``star=False``) until the time limit, or until
     ``improve_for`` seconds after the first solution. With ``acyclic``, no step moves AGVs
     in a cycle (each into the vertex the next leaves): real AGVs, which must wait for a zone
-    to be released, cannot do that; following one another stays allowed."""
+    to be released, cannot do that; following one another stays allowed. ``max_iters``
+    bounds the search by its own count of iterations, which (with ``star=False`` and no time
+    limit) makes the result the same on any machine."""
     t0 = time.perf_counter()
     n = int(starts.size)
     v_count = int(nbr.shape[0])
@@ -535,7 +538,9 @@ def plan_lacam(
             queue,
             in_queue,
             counters,
-            max_iters=chunk,
+            max_iters=chunk
+            if max_iters is None
+            else max(1, min(chunk, max_iters - int(counters[5]))),
             star=star,
             seed=seed,
             acyclic=acyclic,
@@ -561,7 +566,7 @@ def plan_lacam(
             open_stack = np.concatenate([open_stack, np.empty_like(open_stack)])
         elif status in (EXHAUSTED, FULL):
             break
-        if now >= deadline:
+        if now >= deadline or (max_iters is not None and counters[5] >= max_iters):
             break
         # aim at about 20 ms a chunk, so that the deadline is kept
         spent = now - t_chunk

@@ -214,10 +214,11 @@ class EpibtPlanner:
             self.tables.slots(np.arange(v, dtype=np.int32))  # all of them, before any clock
         self.think, self.budget, self.seed = think, budget, seed
         self.sweeps = sweeps
+        """At most this many sweeps per step (None: until ``think`` is used up); with
+        ``think=math.inf`` no decision reads the clock (escapes take the first plan within a
+        fixed count of search iterations), so a run is the same on any machine."""
         self.acyclic = acyclic
         """Escapes never move AGVs in a cycle (for real AGVs that wait for released zones)."""
-        """At most this many sweeps per step (None: until ``think`` is used up); with
-        ``think=math.inf`` the planner is deterministic, whatever the machine."""
         self.tie = np.random.default_rng(seed).random(n_agents)
         self.desire = np.zeros(n_agents, dtype=np.int32)
         self.expected: NDArray[np.int32] | None = None

@@ -38,6 +38,7 @@ from agvtwin.errors import ParameterError
 from agvtwin.floor.graph import FloorGraph
 from agvtwin.maneuver.machine import STAY, Kind, Maneuver, Place, opposite, transition
 from agvtwin.maneuver.trajectory import (
+    Primitive,
     need_at,
     primitive,
     release_at,
@@ -62,6 +63,8 @@ from agvtwin.sim.traffic import break_cycles, parking_zones
 SIM_PLANNERS = ("epibt", "paper")
 """Planners the simulation can drive (both plan on the 4-neighbour model: turns are part of
 the first layer's maneuvers, not steps of their own)."""
+MAX_DT = 0.1
+"""The longest time step: at 0.2 s footprints reached 14 cm into zones not yet held."""
 LOOKAHEAD = 6
 """Maneuvers ahead that the speed profile looks at (enough to brake from full speed)."""
 DONE = 0.005
@@ -71,6 +74,10 @@ SPUN = 0.01
 BRAKING = 0.8
 """Share of the AGV's deceleration that the speed profile plans with (the rest is margin
 for the controller's lag)."""
+TRACKING = 0.02
+"""Metres an AGV may stray from its path: zones are taken and released as if its footprint
+were this much larger. (An AGV waiting for the zone ahead must stand clear of the zone behind,
+so footprint, this and :data:`MARGIN` must fit in half a zone: 0.45 + 0.02 + 0.02 < 0.5.)"""
 MARGIN = 0.02
 """Metres short of a zone it may not enter yet at which an AGV aims to stand."""
 PLAN_PERIOD = 1.0
@@ -84,8 +91,8 @@ steps are slower than LoRR steps: each waits for the fleet to drive one zone).""
 ESCAPES = 4
 """Escapes that may run at once in different parts of the floor (LoRR runs one)."""
 IDLE = -1
-TURNS = (Kind.LEFT, Kind.RIGHT)
 """The ``kind`` of an AGV at a zone centre with nothing to do."""
+TURNS = (Kind.LEFT, Kind.RIGHT)
 
 
 @dataclass(frozen=True)
@@ -114,8 +121,11 @@ class SimOptions:
     max_ahead: int = 6
 
     def __post_init__(self) -> None:
-        if not self.dt > 0:
-            raise ParameterError(f"the time step must be > 0 s, got {self.dt}")
+        if not 0 < self.dt <= MAX_DT:
+            raise ParameterError(
+                f"the time step must be > 0 and at most {MAX_DT:g} s (the controller and the "
+                f"zone reservations are tuned to it), got {self.dt}"
+            )
         if not self.duration > 0:
             raise ParameterError(f"the duration must be > 0 s, got {self.duration}")
         if self.dwell < 0:
@@ -186,12 +196,19 @@ class Simulation:
         self.lattice: Lattice = lattice_of(graph)
         self.size = graph.geometry.zone_size
         self.cols = graph.shape[1]
-        if not 2 * params.footprint_radius < self.size:
+        if not 2 * (params.footprint_radius + TRACKING) + MARGIN < self.size:
             raise ParameterError(
                 f"zones of {self.size:g} m are too small for AGVs "
                 f"{2 * params.footprint_radius:g} m across: make the zone size larger than the "
-                "footprint's diameter"
+                f"footprint's diameter plus {2 * TRACKING + MARGIN:g} m"
             )
+        if not params.can_spin:
+            raise ParameterError(
+                "the simulation plans on zones without headings, so its AGVs must be able to "
+                "turn on the spot (can_spin: true)"
+            )
+        self.reach = params.footprint_radius + TRACKING
+        """How far an AGV reaches from its path: its footprint plus the tracking error."""
         n = len(setup.starts)
         self.n = n
         self.stations = {
@@ -243,8 +260,11 @@ class Simulation:
         self.todo: list[deque[tuple[Maneuver, int, int]]] = [deque() for _ in range(n)]
         self.pending = np.zeros(n, dtype=np.int64)  # zone entries on each route
         self.queue: list[deque[int]] = [deque() for _ in range(self.lattice.n_vertices)]
+        self.ids = np.arange(n)
+        self.head = np.full(self.lattice.n_vertices, -1, dtype=np.int64)  # queue[v][0], -1
         for i, v in enumerate(starts.tolist()):
             self.queue[v].append(i)
+            self.head[v] = i
         self.zone = starts.astype(np.int64).copy()
         self.place = [Place.CENTRE] * n
         self.heading = np.array(setup.headings, dtype=np.int64)
@@ -386,6 +406,8 @@ class Simulation:
             self.route[i].append(u)
             self.pending[i] += 1
             self.queue[u].append(i)
+            if self.head[u] < 0:
+                self.head[u] = i
             self.dirty[i] = True
         self.front = nxt
         for i, m in enumerate(self.mission):
@@ -436,10 +458,10 @@ class Simulation:
         self.px[i], self.py[i], self.pyaw[i] = p.x, p.y, p.yaw
         self.plen[i], self.pcurv[i] = p.length, p.curvature
         self.spin_to[i] = yaw_of(m.turn_to)
-        self.limit[i] = speed_limit(p, self.params.max_speed, self.params.lateral_acceleration)
+        self.limit[i] = self._limit(p)
         self.exit[i] = exit_to
-        self.need[i] = need_at(p, self.params.footprint_radius, self.size)
-        self.release[i] = release_at(p, self.params.footprint_radius, self.size)
+        self.need[i] = need_at(p, self.reach)
+        self.release[i] = release_at(p, self.reach)
         self.sigma[i] = 0.0
         self.heading[i] = m.turn_to if m.kind == Kind.SPIN else m.heading
         self.dirty[i] = True
@@ -513,12 +535,16 @@ class Simulation:
         assert q and q[0] == i, "a zone was released by an AGV that did not hold it"
         q.popleft()
         self.behind[i] = -1
+        self.head[v] = q[0] if q else -1
         if q:
             self.dirty[q[0]] = True
 
     def _holds(self, i: int, v: int) -> bool:
-        q = self.queue[v]
-        return bool(q) and q[0] == i
+        return bool(self.head[v] == i)
+
+    def _limit(self, p: Primitive) -> float:
+        a = self.params
+        return speed_limit(p, a.max_speed, a.lateral_acceleration, a.turn_rate)
 
     def _look(self, i: int) -> None:
         """Where AGV i must have stopped (metres along its maneuver) and the speed limits of
@@ -560,15 +586,13 @@ class Simulation:
                 stop = offset
                 break
             self.cap_start[i, k] = offset
-            self.cap_limit[i, k] = speed_limit(
-                p, self.params.max_speed, self.params.lateral_acceleration
-            )
+            self.cap_limit[i, k] = self._limit(p)
             k += 1
             if m.kind == Kind.STOP or (m.kind in TURNS and not self._holds(i, exit_to)):
                 stop = offset + self.size / 2  # it will stop at the centre (see _expand)
                 break
             if exit_to >= 0 and not self._holds(i, exit_to):
-                stop = offset + need_at(p, self.params.footprint_radius, self.size) - MARGIN
+                stop = offset + need_at(p, self.reach) - MARGIN
                 break
             offset += p.length
             stop = offset
@@ -594,7 +618,10 @@ class Simulation:
         v = np.minimum(
             self.limit, np.minimum(np.sqrt(2 * a * left), left / dt + 0.02 * (left > DONE))
         )
-        ahead = np.maximum(self.cap_start - s[:, None], 0.0)
+        # the limits ahead as seen from where the AGV will be at the end of this tick: the
+        # physical speed lags the reference by a tick, and must be down by the turn's border
+        soon = s + self.state.v * dt
+        ahead = np.maximum(self.cap_start - soon[:, None], 0.0)
         caps = np.sqrt(np.minimum(self.cap_limit, 1e6) ** 2 + 2 * a * ahead).min(axis=1)
         v = np.minimum(v, caps)
         still = (self.kind == IDLE) | (self.kind == int(Kind.WAIT)) | (self.kind == int(Kind.SPIN))
@@ -629,6 +656,9 @@ class Simulation:
         self.dirty[:] = False
         ref = self._reference()
         brake = safety_stops(self.state, ref.v, self.params, self.options.dt, ref.curvature)
+        # belt and braces: whatever the profile says, no AGV reaches into a zone it does not hold
+        ahead = np.maximum(self.exit, 0)
+        brake |= (self.exit >= 0) & (self.head[ahead] != self.ids) & (self.sigma >= self.need)
         before = self.state
         command = track(before, ref, self.params, brake)
         self.state = step(before, command, self.options.dt, self.params)

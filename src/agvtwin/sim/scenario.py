@@ -71,7 +71,9 @@ class StationSpec(_Strict):
 
     @model_validator(mode="after")
     def _one_position(self) -> StationSpec:
-        if (self.zone is None) == (self.x is None or self.y is None):
+        by_zone = self.zone is not None
+        by_position = self.x is not None or self.y is not None
+        if by_zone == by_position or (by_position and (self.x is None or self.y is None)):
             raise ValueError("give either zone: [row, column] or both x and y")
         return self
 
@@ -138,7 +140,7 @@ class Scenario(_Strict):
     planner: Literal[SIM_PLANNERS] = "epibt"  # type: ignore[valid-type]
     seed: int = 0
     duration: Annotated[float, Field(gt=0)] = 3600.0
-    dt: Annotated[float, Field(gt=0, le=1)] = 0.1
+    dt: Annotated[float, Field(gt=0, le=0.1)] = 0.1
     deadlock_after: Annotated[float, Field(gt=0)] = 120.0
 
     @model_validator(mode="after")
