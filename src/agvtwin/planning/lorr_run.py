@@ -28,9 +28,10 @@ HEADROOM = 0.6
 """Share of the step time after which the planner stops improving (the rest is margin)."""
 ACTIVE_SHARE = 0.6
 """At most this share of the floor's zones in AGVs hold tasks at a time (the others make
-way). Measured on random-32-32-20 (819 zones): with 491 active AGVs, RANDOM-04 (700 AGVs)
-finished 1,955 tasks instead of 1,882, RANDOM-05 (800) 1,922 instead of 1,771; 420 active
-on RANDOM-05 gave 1,543. Floors under 60 % full are not affected."""
+way). Measured on random-32-32-20 (819 zones, single runs): with 490 busy AGVs RANDOM-04
+(700 AGVs) finished 1,955 tasks instead of 1,882 with all busy, with 500 RANDOM-05 (800)
+1,922 instead of 1,771, with 420 RANDOM-05 1,543. 60 % is 491 there. Floors under 60 % full
+are not affected."""
 
 
 def run_lorr(
