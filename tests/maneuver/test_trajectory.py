@@ -75,3 +75,17 @@ def test_a_spin_turns_on_the_spot_at_the_turn_rate() -> None:
     quarter = math.pi / 2  # 90 degrees at 1 rad/s, then the start speeds up from rest
     assert ref["yaw"][0] == pytest.approx(math.pi / 2) and ref["yaw"][-1] == pytest.approx(0.0)
     assert quarter < ref["t"][np.flatnonzero(~spinning)[0]] <= quarter + 0.1 + 1e-9
+
+
+def test_progress_along_a_maneuver_inverts_the_point_along_it() -> None:
+    from agvtwin.maneuver.trajectory import along, progress
+
+    for place, heading in [(Place.W, E), (Place.N, S), (Place.E, W), (Place.S, N)]:
+        for nxt in range(4):
+            if nxt == int(place):
+                continue  # back out: a stop, a spin and a start
+            (m,), _ = transition(place, heading, nxt)
+            p = primitive(m, CENTRE, SIZE)
+            sigma = np.linspace(0, p.length, 7)
+            x, y, _ = along(p.x, p.y, p.yaw, p.curvature, sigma)
+            assert np.allclose(progress(p.x, p.y, p.yaw, p.curvature, x, y), sigma)

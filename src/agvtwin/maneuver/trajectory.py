@@ -57,16 +57,39 @@ class Primitive:
 
     def at(self, sigma: NDArray[np.float64] | float) -> tuple[NDArray[np.float64], ...]:
         """Position and yaw after ``sigma`` metres along the primitive."""
-        s = np.asarray(sigma, dtype=np.float64)
-        if self.curvature == 0.0:
-            c, si = math.cos(self.yaw), math.sin(self.yaw)
-            yaw = np.full_like(s, self.yaw)
-            return self.x + c * s, self.y + si * s, yaw
-        k = self.curvature
-        yaw = self.yaw + k * s
-        x = self.x + (np.sin(yaw) - math.sin(self.yaw)) / k
-        y = self.y - (np.cos(yaw) - math.cos(self.yaw)) / k
-        return x, y, yaw
+        return along(self.x, self.y, self.yaw, self.curvature, np.asarray(sigma, np.float64))
+
+
+Floats = NDArray[np.float64] | float
+
+
+def along(
+    x: Floats, y: Floats, yaw: Floats, curvature: Floats, sigma: Floats
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Position and yaw ``sigma`` metres along paths that start at ``(x, y)`` heading ``yaw``
+    with constant ``curvature`` (0: a straight line); element-wise over arrays."""
+    x, y, yaw, k, s = (np.asarray(a, dtype=np.float64) for a in (x, y, yaw, curvature, sigma))
+    arc = k != 0
+    safe = np.where(arc, k, 1.0)
+    end = yaw + k * s
+    px = np.where(arc, x + (np.sin(end) - np.sin(yaw)) / safe, x + np.cos(yaw) * s)
+    py = np.where(arc, y - (np.cos(end) - np.cos(yaw)) / safe, y + np.sin(yaw) * s)
+    return px, py, end
+
+
+def progress(
+    x: Floats, y: Floats, yaw: Floats, curvature: Floats, px: Floats, py: Floats
+) -> NDArray[np.float64]:
+    """Metres along such paths to the point nearest ``(px, py)`` (the inverse of
+    :func:`along` for points on the path); element-wise over arrays."""
+    x, y, yaw, k, px, py = (np.asarray(a, dtype=np.float64) for a in (x, y, yaw, curvature, px, py))
+    c, s = np.cos(yaw), np.sin(yaw)
+    straight = (px - x) * c + (py - y) * s
+    arc = k != 0
+    safe = np.where(arc, k, 1.0)
+    ox, oy = x - s / safe, y + c / safe  # the turn's pivot
+    swept = wrap(np.arctan2(py - oy, px - ox) - np.arctan2(y - oy, x - ox)) * np.sign(safe)
+    return np.where(arc, swept / np.abs(safe), straight)
 
 
 def primitive(maneuver: Maneuver, centre: tuple[float, float], size: float) -> Primitive:

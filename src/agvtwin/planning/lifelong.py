@@ -551,17 +551,26 @@ def to_actions(
             forward[i] = True
         else:
             actions[i] = TURN_TO[turn]
-    occupant = {int(pos[i]): i for i in range(n)}
-    changed = True
-    while changed:  # an AGV may only move into a cell whose occupant moves on as well
-        changed = False
-        for i in np.flatnonzero(forward).tolist():
-            j = occupant.get(int(nxt[i]))
-            if j is not None and not forward[j]:
-                forward[i] = False
-                changed = True
-    actions[forward] = F
+    actions[_vacating(pos, nxt, forward)] = F
     return actions
+
+
+def _vacating(
+    pos: NDArray[np.int32], nxt: NDArray[np.int32], moving: NDArray[np.bool_]
+) -> NDArray[np.bool_]:
+    """``moving`` without the AGVs whose next cell is held by an AGV that does not move on
+    (repeated, since each such stop can stop the AGV behind it); a cycle counts as moving."""
+    moving = moving.copy()
+    occupant = {int(pos[i]): i for i in range(pos.size)}
+    changed = True
+    while changed:
+        changed = False
+        for i in np.flatnonzero(moving).tolist():
+            j = occupant.get(int(nxt[i]))
+            if j is not None and not moving[j]:
+                moving[i] = False
+                changed = True
+    return moving
 
 
 MOVE_WAIT = 4
@@ -573,20 +582,9 @@ def to_moves(
 ) -> NDArray[np.int8]:
     """Chosen next cells as 4-neighbour actions; a move is kept only into a cell whose
     occupant moves on as well (a cycle of moves counts as moving on)."""
-    n = pos.size
-    actions = np.full(n, MOVE_WAIT, dtype=np.int8)
-    for i in range(n):
-        if nxt[i] != pos[i]:
-            actions[i] = int(np.flatnonzero(nbr[pos[i]] == nxt[i])[0])
-    occupant = {int(pos[i]): i for i in range(n)}
-    changed = True
-    while changed:
-        changed = False
-        for i in np.flatnonzero(actions != MOVE_WAIT).tolist():
-            j = occupant.get(int(nxt[i]))
-            if j is not None and actions[j] == MOVE_WAIT:
-                actions[i] = MOVE_WAIT
-                changed = True
+    actions = np.full(pos.size, MOVE_WAIT, dtype=np.int8)
+    for i in np.flatnonzero(_vacating(pos, nxt, nxt != pos)).tolist():
+        actions[i] = int(np.flatnonzero(nbr[pos[i]] == nxt[i])[0])
     return actions
 
 

@@ -27,6 +27,7 @@ Positions are in the floor's grid frame (metres; x along zone columns, y against
 from __future__ import annotations
 
 import math
+import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -39,8 +40,10 @@ from agvtwin.floor.graph import FloorGraph
 from agvtwin.maneuver.machine import STAY, Kind, Maneuver, Place, opposite, transition
 from agvtwin.maneuver.trajectory import (
     Primitive,
+    along,
     need_at,
     primitive,
+    progress,
     release_at,
     speed_limit,
     wrap,
@@ -388,8 +391,6 @@ class Simulation:
         return Goals(target, after, rest)
 
     def _plan(self) -> None:
-        import time
-
         t0 = time.perf_counter()
         self._parking()
         goals = self._targets()
@@ -604,15 +605,7 @@ class Simulation:
 
     def _reference(self) -> Reference:
         s = self.sigma
-        arc = self.pcurv != 0
-        k = np.where(arc, self.pcurv, 1.0)
-        yaw = self.pyaw + self.pcurv * s
-        x = np.where(
-            arc, self.px + (np.sin(yaw) - np.sin(self.pyaw)) / k, self.px + np.cos(self.pyaw) * s
-        )
-        y = np.where(
-            arc, self.py - (np.cos(yaw) - np.cos(self.pyaw)) / k, self.py + np.sin(self.pyaw) * s
-        )
+        x, y, yaw = along(self.px, self.py, self.pyaw, self.pcurv, s)
         a, dt = BRAKING * self.params.acceleration, self.options.dt
         left = np.maximum(self.stop - s, 0.0)
         v = np.minimum(
@@ -632,16 +625,7 @@ class Simulation:
     def _project(self) -> NDArray[np.float64]:
         """Metres along each AGV's maneuver to the point nearest the AGV itself: progress is
         what the AGV did, not what it was told (zones are released on it)."""
-        x, y = self.state.x, self.state.y
-        c, s = np.cos(self.pyaw), np.sin(self.pyaw)
-        straight = (x - self.px) * c + (y - self.py) * s
-        arc = self.pcurv != 0
-        k = np.where(arc, self.pcurv, 1.0)
-        ox, oy = self.px - s / k, self.py + c / k  # the turn's pivot
-        start = np.arctan2(self.py - oy, self.px - ox)
-        now = np.arctan2(y - oy, x - ox)
-        swept = wrap(now - start) * np.sign(k)
-        return np.where(arc, swept / np.abs(k), straight)
+        return progress(self.px, self.py, self.pyaw, self.pcurv, self.state.x, self.state.y)
 
     def tick(self) -> None:
         """Advance the whole stack by one time step."""

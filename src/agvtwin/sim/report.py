@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from PIL import Image, ImageDraw
 
 from agvtwin.maneuver.trajectory import wrap
 from agvtwin.sim.engine import Simulation
@@ -61,8 +62,6 @@ def write_record(sim: Simulation, path: str) -> int:
 def write_heatmap(sim: Simulation, path: str, title: str, zone_px: int = 16) -> None:
     """Draw how long AGVs spent in each zone (the run's ``zone_occupancy``) as a PNG: white
     for never, through yellow to dark red for the busiest zone; walls grey; stations ringed."""
-    from PIL import Image, ImageDraw
-
     rows, cols = sim.setup.graph.shape
     share = (sim.occupancy / max(sim.t, 1e-12)).reshape(rows, cols)
     top = max(float(share.max()), 1e-12)
