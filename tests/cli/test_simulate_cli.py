@@ -43,3 +43,28 @@ def test_an_output_into_a_missing_folder_is_refused_before_the_run(
     missing = tmp_path / "nowhere" / "m.json"
     code, _, err = run(monkeypatch, capsys, "simulate", "--duration", "1", "--out", str(missing))
     assert code == 2 and "does not exist" in err and "Traceback" not in err
+
+
+def test_simulate_stores_the_history_and_replay_shows_the_twin_at_a_time(
+    monkeypatch, capsys, tmp_path
+) -> None:
+    db, out = tmp_path / "twin.db", tmp_path / "m.json"
+    code, text, _ = run(
+        monkeypatch, capsys, "simulate", "factory-twin", "--duration", "40", "--db", str(db),
+        "--out", str(out),
+    )  # fmt: skip
+    assert code == 0 and "batteries" in text and "map" in text
+    figures = json.loads(out.read_text())
+    for key in ("charging_events", "min_soc", "replans", "map_updates", "alarms", "twin"):
+        assert key in figures
+    code, text, _ = run(monkeypatch, capsys, "replay", str(db), "--at", "20", "--json")
+    snapshot = json.loads(text)
+    assert code == 0 and 19.0 <= snapshot["t"] <= 20.0 and len(snapshot["agvs"]) == 8
+    assert snapshot["agvs"]["agv-1"]["status"] in ("idle", "busy", "charging", "fault")
+    code, text, _ = run(monkeypatch, capsys, "replay", str(db))
+    assert code == 0 and "agv-8" in text and "map version" in text
+
+
+def test_replay_of_a_missing_history_says_how_to_make_one(monkeypatch, capsys, tmp_path) -> None:
+    code, _, err = run(monkeypatch, capsys, "replay", str(tmp_path / "none.db"))
+    assert code == 2 and "agvtwin simulate --db" in err

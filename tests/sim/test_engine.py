@@ -15,7 +15,9 @@ from agvtwin.sim.traffic import break_cycles
 from tests.planning.conftest import floor
 
 
-def _run(layout, stations, starts, missions, duration=300.0, planner="epibt", params=None):
+def _run(
+    layout, stations, starts, missions, duration=300.0, planner="epibt", params=None, hook=None
+):
     """Run tick by tick and check the execution layer's promises at every tick: each AGV's
     footprint lies only over free zones that the AGV holds (heads their queue), no two
     footprints touch, and no AGV drives faster than its maneuver allows."""
@@ -28,6 +30,8 @@ def _run(layout, stations, starts, missions, duration=300.0, planner="epibt", pa
     worst = 0
     while sim.ticks < round(duration / sim.options.dt):
         sim.tick()
+        if hook is not None:
+            hook(sim)
         x, y = sim.state.x, sim.state.y
         for i in range(sim.n):
             for a, b in _under(x[i], y[i], radius, free.shape):
@@ -166,3 +170,87 @@ def test_agvs_that_cannot_turn_on_the_spot_are_refused() -> None:
     setup = Setup(floor(["...."]), {}, [(0, 0)], [0], AgvParams(can_spin=False), [])
     with pytest.raises(ParameterError, match="turn on the spot"):
         Simulation(setup)
+
+
+def _vertex(sim: Simulation, a: int, b: int) -> int:
+    return int(sim.lattice.vertex_of_zone[a * sim.cols + b])
+
+
+def test_an_agv_heading_into_a_zone_that_closes_goes_back_and_round_it() -> None:
+    layout = ["........", "........", "........"]
+    stations = {"w": (1, 0), "e": (1, 7)}
+    closed: dict[str, float] = {}
+    inside_after: list[int] = []
+
+    def close_ahead(sim: Simulation) -> None:
+        v = _vertex(sim, 1, 4)
+        if not closed and sim.exit[0] == v and sim.sigma[0] > 0.2:  # on its way into (1, 4)
+            mask = np.zeros(sim.lattice.n_vertices, bool)
+            mask[v] = True
+            assert sim.close_zones(mask) == [0]
+            closed["t"] = sim.t
+            assert sim.cut_at[0] == v and not sim.route[0] and not sim.todo[0]
+        elif closed and not sim.detouring[0] and sim.cut_at[0] < 0:
+            ways = [e for e in sim.route[0] if isinstance(e, int)] + [int(sim.exit[0])]
+            assert v not in ways  # planned round it from now on
+            x, y = sim.state.x[0], sim.state.y[0]
+            if 4 <= x <= 5 and -2 <= y <= -1:
+                inside_after.append(sim.ticks)
+
+    missions = listed_missions([(0.0, "w", "e")])
+    sim, _ = _run(layout, stations, [(1, 1)], missions, 120.0, hook=close_ahead)
+    assert closed, "the AGV never headed into (1, 4)"
+    assert sim.metrics.missions_completed == 1 and not inside_after
+    assert sim.metrics.replans == 1 and sim.metrics.map_changes == 1
+
+
+def test_closing_zones_replans_every_agv_whose_route_crosses_them() -> None:
+    missions = matrix_missions(SMALL_RATES, 300, 2)
+    seen: list[bool] = []
+
+    def close_centre(sim: Simulation) -> None:
+        if sim.ticks == 600:
+            mask = np.zeros(sim.lattice.n_vertices, bool)
+            mask[[_vertex(sim, 2, 3), _vertex(sim, 2, 4)]] = True
+            sim.close_zones(mask)
+            for i in range(sim.n):
+                ways = [e for e in sim.route[i] if isinstance(e, int)]
+                ways += [e for _, _, e in sim.todo[i] if e >= 0]
+                if sim.cut_at[i] < 0:
+                    ways.append(int(sim.exit[i]))
+                seen.append(bool(mask[[w for w in ways if w >= 0]].any()))
+        if sim.ticks == 2400:  # open again
+            sim.close_zones(np.zeros(sim.lattice.n_vertices, bool))
+
+    sim, worst = _run(SMALL, SMALL_STATIONS, SMALL_STARTS, missions, 300.0, hook=close_centre)
+    assert seen and not any(seen)
+    assert worst == 1 and sim.metrics.collisions == 0 and sim.metrics.missions_completed >= 4
+
+
+def test_an_agv_sent_to_a_charger_charges_to_its_target_and_gets_no_mission_meanwhile() -> None:
+    layout = ["......", "......"]
+    stations = {"c": (0, 5), "a": (1, 0), "b": (1, 5)}
+    setup = Setup(floor(layout), stations, [(0, 0)], [0], AgvParams(),
+                  listed_missions([(5.0, "a", "b")]), charges=[0.2])  # fmt: skip
+    sim = Simulation(setup, SimOptions(duration=400.0, dwell=2.0))
+    target = 0.25 * sim.params.battery_wh
+    sim.hold_back(0, True)
+    sim.send_to_charger(0, "c", target, 600.0)
+    with pytest.raises(ParameterError, match="unknown charging station"):
+        sim.send_to_charger(0, "nowhere", target, 600.0)
+    sim.run()
+    what = [(n.what, n.value) for n in sim.notices]
+    assert what == [("charging", "c"), ("charged", None)]
+    charged_at = sim.notices[1].t
+    assert sim.state.charge_wh[0] >= target - 1.0 and sim.metrics.charging_events == 1
+    assert sim.metrics.missions_completed == 0  # held back all along
+    assert charged_at < 400.0
+
+
+def test_an_empty_battery_stops_the_agv() -> None:
+    layout = ["......"]
+    setup = Setup(floor(layout), {"a": (0, 0), "b": (0, 5)}, [(0, 1)], [0], AgvParams(),
+                  listed_missions([(0.0, "a", "b")]), charges=[0.0])  # fmt: skip
+    sim = Simulation(setup, SimOptions(duration=60.0))
+    sim.run()
+    assert sim.state.odometer[0] == 0.0 and sim.metrics.min_soc == 0.0

@@ -71,7 +71,7 @@ def test_replay_until_a_time_rebuilds_the_twin_as_it_was_then() -> None:
         (MissionAssigned(20.0, "ghost", 1), "unknown AGV 'ghost'"),
         (_report(0.5), "events must arrive in time order"),
         (MapUpdated(20.0, 1), "not newer"),
-        (MissionFinished(20.0, "a1", 99), "carries None"),
+        (ChargingStopped(20.0, "nobody"), "unknown AGV 'nobody'"),
     ],
 )
 def test_events_that_cannot_apply_are_refused_and_change_nothing(event, message) -> None:
@@ -79,6 +79,14 @@ def test_events_that_cannot_apply_are_refused_and_change_nothing(event, message)
     with pytest.raises(TwinError, match=message):
         apply(s, event)
     assert s == replay(EVENTS)
+
+
+def test_a_mission_delivered_after_the_next_was_given_keeps_the_next() -> None:
+    s = apply(replay(EVENTS, until=7.0), MissionAssigned(7.5, "a1", 8))
+    s = apply(s, MissionFinished(8.0, "a1", 7))
+    assert s.agvs["a1"].mission == 8 and s.agvs["a1"].delivered == 1
+    s = apply(s, MissionFinished(9.0, "a1", 8))
+    assert s.agvs["a1"].mission is None and s.agvs["a1"].delivered == 2
 
 
 def test_a_charger_takes_one_agv_at_a_time() -> None:

@@ -10,12 +10,14 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
+from agvtwin.app import build
 from agvtwin.cli.output import console as make_console
 from agvtwin.cli.output import step_progress
 from agvtwin.errors import ParameterError
-from agvtwin.sim.engine import SIM_PLANNERS, SimOptions, Simulation
+from agvtwin.sim.engine import SIM_PLANNERS
 from agvtwin.sim.report import report, write_heatmap, write_record
-from agvtwin.sim.scenario import find_scenario, load_scenario, resolve, shipped_scenarios
+from agvtwin.sim.scenario import find_scenario, load_scenario, shipped_scenarios
+from agvtwin.twin.history import History
 
 DEFAULT_SCENARIO = "example-factory"
 
@@ -65,8 +67,17 @@ def simulate_command(
         Path | None,
         typer.Option(help="Draw the time AGVs spent in each zone as a PNG.", show_default=False),
     ] = None,
+    db: Annotated[
+        str | None,
+        typer.Option(
+            help="Store the twin's history in this SQLite file (or a postgresql:// URL); "
+            "a history with events is continued from where it ends.",
+            show_default=False,
+        ),
+    ] = None,
 ) -> None:
-    """Simulate planner, maneuvers and AGV physics together on a scenario."""
+    """Simulate the fleet on a scenario through its digital twin: planner, maneuvers, AGV
+    physics, sensors, map updates and the twin's services together."""
     if duration is not None and not duration > 0:
         raise ParameterError(f"--duration must be > 0 seconds, got {duration}")
     if agvs is not None and agvs < 1:
@@ -82,23 +93,32 @@ def simulate_command(
             )
     path = find_scenario(scenario)
     spec = load_scenario(path)
-    setup, options, _ = resolve(spec, path.parent, agvs, duration, seed, planner)
-    if record is not None:
-        options = SimOptions(**{**options.__dict__, "record_every": record_every})
-    sim = Simulation(setup, options)
+    history = History(db) if db is not None else None
+    wired = build(spec, path.parent, agvs, duration, seed, planner, history,
+                  record_every if record is not None else None)  # fmt: skip
+    sim, twin, options = wired.sim, wired.twin, wired.options
     console = make_console()
+    if twin.resumed:
+        console.print(f"continuing the history in {db} from t = {options.start:.1f} s")
     total = round(options.duration)
     t0 = time.perf_counter()
     description = f"{spec.name}: {sim.n} AGVs, {options.planner}"
     with step_progress(console, description, total, unit="simulated seconds") as update:
-        sim.run(lambda t: update(int(t), f"{sim.metrics.missions_completed} missions done"))
+        update(int(options.start), "")
+        wired.run(lambda t: update(int(t), f"{sim.metrics.missions_completed} missions done"))
     wall = time.perf_counter() - t0
     figures = report(sim, wall)
+    summary = twin.summary()
+    figures["map_updates"] = summary["map_updates"]
+    figures["alarms"] = summary["monitor"]["alarms"]  # type: ignore[index]
+    figures["twin"] = summary
     if out is not None:
         out.write_text(json.dumps(figures, indent=1) + "\n")
     rows = write_record(sim, str(record)) if record is not None else 0
     if heatmap is not None:
         write_heatmap(sim, str(heatmap), f"{spec.name}: {sim.n} AGVs, {sim.t:.0f} s")
+    if history is not None:
+        history.close()
     _print_summary(console, spec.name, figures, out, record, rows)
     if heatmap is not None:
         console.print(f"zone occupancy drawn into {heatmap}")
@@ -126,11 +146,26 @@ def _print_summary(
     if mean is not None:
         table.add_row("mission time", f"mean {mean:.0f} s, p95 {p95:.0f} s (release to delivery)")
     table.add_row("driven", f"{f['distance_m']:.0f} m, {f['energy_wh']:.0f} Wh")
-    table.add_row("collisions", str(f["collisions"]))
+    table.add_row(
+        "collisions", f"{f['collisions']} between AGVs, {f['obstacle_contacts']} with obstacles"
+    )
     table.add_row("safety stops", str(f["safety_stops"]))
     table.add_row(
         "deadlocks", f"{f['deadlocks']} (no progress for {f['deadlock_after_seconds']:g} s)"
     )
+    table.add_row(
+        "batteries",
+        f"{f['charging_events']} charges, lowest charge {100 * float(f['min_soc']):.1f} %",  # type: ignore[arg-type]
+    )
+    twin = f["twin"]
+    assert isinstance(twin, dict)
+    table.add_row(
+        "map",
+        f"{f['map_updates']} updates, {twin['replans']} AGVs replanned, slowest replan "
+        f"{twin['max_replan_latency_seconds']:.1f} s after an obstacle was seen "
+        f"(recalculation every {twin['recalculation_seconds']:g} s)",
+    )
+    table.add_row("alarms, faults", f"{f['alarms']}, {twin['faults']['faults'] or 'none'}")
     table.add_row(
         "speed",
         f"{f['wall_seconds']:.1f} s wall, {f['real_time_factor']:.0f}x real time",

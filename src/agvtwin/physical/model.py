@@ -113,8 +113,11 @@ class Command:
     charging: NDArray[np.bool_]
 
 
-def fleet(x: Array, y: Array, yaw: Array, params: AgvParams, charge: float = 1.0) -> FleetState:
-    """A fleet at rest at the given poses with batteries ``charge`` (share) full."""
+def fleet(
+    x: Array, y: Array, yaw: Array, params: AgvParams, charge: float | Array = 1.0
+) -> FleetState:
+    """A fleet at rest at the given poses with batteries ``charge`` (share, one for all or one
+    per AGV) full."""
     n = np.asarray(x).size
     zeros = np.zeros(n)
     return FleetState(
@@ -123,7 +126,7 @@ def fleet(x: Array, y: Array, yaw: Array, params: AgvParams, charge: float = 1.0
         np.asarray(yaw, dtype=np.float64).copy(),
         zeros.copy(),
         zeros.copy(),
-        np.full(n, charge * params.battery_wh),
+        np.broadcast_to(np.asarray(charge, dtype=np.float64) * params.battery_wh, (n,)).copy(),
         zeros.copy(),
         zeros.copy(),
     )
@@ -132,7 +135,8 @@ def fleet(x: Array, y: Array, yaw: Array, params: AgvParams, charge: float = 1.0
 def step(state: FleetState, command: Command, dt: float, params: AgvParams) -> FleetState:
     """The fleet ``dt`` seconds later under ``command``."""
     rate = np.where(command.brake, params.brake_deceleration, params.acceleration)
-    target = np.where(command.brake, 0.0, np.clip(command.v, 0.0, params.max_speed))
+    flat = state.charge_wh <= 0.0  # an empty battery drives nothing
+    target = np.where(command.brake | flat, 0.0, np.clip(command.v, 0.0, params.max_speed))
     v = state.v + np.clip(target - state.v, -rate * dt, params.acceleration * dt)
     omega = np.clip(command.omega, -params.turn_rate, params.turn_rate)
     omega = np.where(command.brake & (state.v > 0), 0.0, omega)

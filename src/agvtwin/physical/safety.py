@@ -3,13 +3,16 @@
 :func:`safety_stops` is what an AGV's protective field does, whatever its plan says: an AGV
 that drives (or is told to) brakes when another AGV is in front of it, in a lane as wide as
 two footprints that bends with the AGV's current turn, closer than its braking distance plus
-a safety gap. :func:`contacts` counts
-pairs of AGVs whose footprints overlap (a collision). Both bucket the fleet into a grid of
-cells as large as the longest safety reach, so that each AGV is checked against its
+a safety gap; the same field stops it for other obstacles (pallets, people), given as
+:class:`Discs`. :func:`contacts` counts pairs of AGVs whose footprints overlap (a collision),
+:func:`obstacle_contacts` AGVs that touch an obstacle. The AGV checks bucket the fleet into a
+grid of cells as large as the longest safety reach, so that each AGV is checked against its
 neighbours only.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
@@ -18,12 +21,32 @@ from numpy.typing import NDArray
 from agvtwin.physical.model import AgvParams, FleetState
 
 
+@dataclass(frozen=True)
+class Discs:
+    """Obstacles other than AGVs, each a disc (a pallet is covered by a few)."""
+
+    x: NDArray[np.float64]
+    y: NDArray[np.float64]
+    r: NDArray[np.float64]
+
+    @staticmethod
+    def none() -> Discs:
+        """No obstacles."""
+        return Discs(np.zeros(0), np.zeros(0), np.zeros(0))
+
+    @property
+    def size(self) -> int:
+        """Number of discs."""
+        return int(self.x.size)
+
+
 def safety_stops(
     state: FleetState,
     commanded: NDArray[np.float64],
     params: AgvParams,
     dt: float,
     curvature: NDArray[np.float64] | None = None,
+    obstacles: Discs | None = None,
 ) -> NDArray[np.bool_]:
     """AGVs that must brake now: moving (or told to move) with another AGV in the way.
 
@@ -43,7 +66,24 @@ def safety_stops(
             params.footprint_radius, params.safety_gap, params.brake_deceleration,
             params.acceleration, dt, reach, stop,
         )  # fmt: skip
+        if obstacles is not None and obstacles.size:
+            _ahead_of_discs(
+                state.x, state.y, state.yaw, state.v, bend,
+                np.asarray(commanded, dtype=np.float64), params.footprint_radius,
+                params.safety_gap, params.brake_deceleration, params.acceleration, dt,
+                obstacles.x, obstacles.y, obstacles.r, stop,
+            )  # fmt: skip
     return stop
+
+
+def obstacle_contacts(state: FleetState, params: AgvParams, obstacles: Discs) -> int:
+    """AGVs whose footprint overlaps an obstacle (by more than a micrometre)."""
+    if not (state.size and obstacles.size):
+        return 0
+    dx = state.x[:, None] - obstacles.x[None, :]
+    dy = state.y[:, None] - obstacles.y[None, :]
+    touch = np.hypot(dx, dy) < params.footprint_radius + obstacles.r[None, :] - 1e-6
+    return int(touch.any(axis=1).sum())
 
 
 def contacts(state: FleetState, params: AgvParams) -> int:
@@ -90,7 +130,6 @@ def _ahead(
     stop: NDArray[np.bool_],
 ) -> None:
     head, nxt, cx, cy, w, h = _buckets(x, y, reach)
-    samples = 8
     for i in range(x.size):
         if v[i] <= 1e-9 and commanded[i] <= 0.0:
             continue  # standing and staying: nothing to brake for
@@ -103,20 +142,60 @@ def _ahead(
                 while j >= 0 and not stop[i]:
                     if j != i:
                         dx, dy = x[j] - x[i], y[j] - y[i]
-                        ahead = np.cos(yaw[i]) * dx + np.sin(yaw[i]) * dy > 0.0
-                        for m in range(1, samples + 1):  # points of the swept path
-                            ell = sweep * m / samples
-                            turn = yaw[i] + k * ell
-                            if abs(k) < 1e-9:
-                                px = ell * np.cos(yaw[i])
-                                py = ell * np.sin(yaw[i])
-                            else:
-                                px = (np.sin(turn) - np.sin(yaw[i])) / k
-                                py = -(np.cos(turn) - np.cos(yaw[i])) / k
-                            if ahead and (dx - px) ** 2 + (dy - py) ** 2 < (2 * radius) ** 2:
-                                stop[i] = True
-                                break
+                        stop[i] = _in_sweep(dx, dy, yaw[i], k, sweep, 2 * radius)
                     j = nxt[j]
+
+
+@njit(cache=True)
+def _ahead_of_discs(
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    yaw: NDArray[np.float64],
+    v: NDArray[np.float64],
+    bend: NDArray[np.float64],
+    commanded: NDArray[np.float64],
+    radius: float,
+    gap: float,
+    brake: float,
+    acceleration: float,
+    dt: float,
+    ox: NDArray[np.float64],
+    oy: NDArray[np.float64],
+    orad: NDArray[np.float64],
+    stop: NDArray[np.bool_],
+) -> None:
+    for i in range(x.size):
+        if stop[i] or (v[i] <= 1e-9 and commanded[i] <= 0.0):
+            continue
+        fast = max(v[i], min(commanded[i], v[i] + acceleration * dt))
+        sweep = gap + fast * dt + fast * fast / (2 * brake)
+        for j in range(ox.size):
+            dx, dy = ox[j] - x[i], oy[j] - y[i]
+            if dx * dx + dy * dy > (sweep + radius + orad[j]) ** 2:
+                continue  # too far to matter
+            if _in_sweep(dx, dy, yaw[i], bend[i], sweep, radius + orad[j]):
+                stop[i] = True
+                break
+
+
+@njit(cache=True)
+def _in_sweep(dx: float, dy: float, yaw: float, k: float, sweep: float, clear: float) -> bool:
+    """Whether a point ``(dx, dy)`` from an AGV, ahead of it, comes closer than ``clear`` to
+    the path it sweeps: ``sweep`` metres along curvature ``k`` from heading ``yaw``."""
+    if np.cos(yaw) * dx + np.sin(yaw) * dy <= 0.0:
+        return False  # behind: driving away from it
+    samples = 8
+    for m in range(1, samples + 1):  # points of the swept path
+        ell = sweep * m / samples
+        if abs(k) < 1e-9:
+            px, py = ell * np.cos(yaw), ell * np.sin(yaw)
+        else:
+            turn = yaw + k * ell
+            px = (np.sin(turn) - np.sin(yaw)) / k
+            py = -(np.cos(turn) - np.cos(yaw)) / k
+        if (dx - px) ** 2 + (dy - py) ** 2 < clear * clear:
+            return True
+    return False
 
 
 @njit(cache=True)

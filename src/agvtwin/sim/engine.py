@@ -51,7 +51,8 @@ from agvtwin.maneuver.trajectory import (
 )
 from agvtwin.physical.control import Reference, track
 from agvtwin.physical.model import AgvParams, fleet, step
-from agvtwin.physical.safety import contacts, safety_stops
+from agvtwin.physical.safety import Discs, contacts, obstacle_contacts, safety_stops
+from agvtwin.physical.sensor import RangeScan, RangeSensor, scan
 from agvtwin.planning.lattice import UNREACHABLE, Lattice, bfs_distances, lattice_of
 from agvtwin.planning.lifelong import (
     MOVE_WAIT,
@@ -62,6 +63,7 @@ from agvtwin.planning.lifelong import (
 )
 from agvtwin.sim.missions import Mission
 from agvtwin.sim.traffic import break_cycles, parking_zones
+from agvtwin.sim.world import World
 
 SIM_PLANNERS = ("epibt", "paper")
 """Planners the simulation can drive (both plan on the 4-neighbour model: turns are part of
@@ -95,7 +97,14 @@ ESCAPES = 4
 """Escapes that may run at once in different parts of the floor (LoRR runs one)."""
 IDLE = -1
 """The ``kind`` of an AGV at a zone centre with nothing to do."""
+DRIVE = 100
+"""The ``kind`` of a slow straight drive back to the zone centre (part of a detour)."""
+DETOUR_SPEED = 0.3
+"""m/s of that drive."""
 TURNS = (Kind.LEFT, Kind.RIGHT)
+TURN_SLACK = 0.03
+"""m/s over a turn's speed limit at which an AGV still takes the turn (else it stops at the
+zone centre and spins)."""
 
 
 @dataclass(frozen=True)
@@ -112,6 +121,7 @@ class SimOptions:
         planner: one of :data:`SIM_PLANNERS`.
         seed: seed of the planner.
         max_ahead: zones the planned positions may run ahead of an AGV.
+        start: the clock at the start (a run that goes on from an earlier one).
     """
 
     dt: float = 0.1
@@ -122,6 +132,7 @@ class SimOptions:
     planner: str = "epibt"
     seed: int = 0
     max_ahead: int = 6
+    start: float = 0.0
 
     def __post_init__(self) -> None:
         if not 0 < self.dt <= MAX_DT:
@@ -131,6 +142,8 @@ class SimOptions:
             )
         if not self.duration > 0:
             raise ParameterError(f"the duration must be > 0 s, got {self.duration}")
+        if not 0 <= self.start <= self.duration:
+            raise ParameterError(f"the start {self.start} s is not within the run's duration")
         if self.dwell < 0:
             raise ParameterError(f"the dwell time must be >= 0 s, got {self.dwell}")
         if self.planner not in SIM_PLANNERS:
@@ -152,6 +165,9 @@ class Setup:
         headings: start heading of each AGV (0 E .. 3 N).
         params: the AGVs' parameters (one type for the fleet).
         missions: the missions, in release order.
+        charges: each AGV's state of charge at the start (share of the battery; None: full).
+        world: the true floor with its pallets and people (None: nothing but the map).
+        sensor: the AGVs' range sensor (None: they carry none; needs ``world``).
     """
 
     graph: FloorGraph
@@ -160,15 +176,34 @@ class Setup:
     headings: list[int]
     params: AgvParams
     missions: list[Mission]
+    charges: list[float] | None = None
+    world: World | None = None
+    sensor: RangeSensor | None = None
 
 
 @dataclass(frozen=True)
 class Dwell:
-    """A route entry: stop at the zone centre for ``seconds`` (a station visit)."""
+    """A route entry: stop at the zone centre for ``seconds`` (a station visit; on a charger,
+    ``mission`` is -1 and the AGV charges until its target or the time is up)."""
 
     seconds: float
     mission: int
     delivery: bool
+    charge: bool = False
+
+
+@dataclass(frozen=True)
+class Notice:
+    """Something the fleet did that the twin hears of (the engine's outbox).
+
+    ``what`` is one of ``assigned`` (``value``: the mission), ``delivered`` (the mission),
+    ``charging`` (the charger's name), ``charged``, ``replanned`` (the zone that was closed).
+    """
+
+    t: float
+    agv: int
+    what: str
+    value: int | str | None = None
 
 
 @dataclass
@@ -179,10 +214,15 @@ class Metrics:
     missions_completed: int = 0
     mission_seconds: list[float] = field(default_factory=list)
     collisions: int = 0
+    obstacle_contacts: int = 0
     safety_stops: int = 0
     deadlocks: int = 0
     plan_steps: int = 0
     plan_seconds: float = 0.0
+    charging_events: int = 0
+    replans: int = 0
+    map_changes: int = 0
+    min_soc: float = 1.0
 
 
 Progress = Callable[[float], None]
@@ -210,6 +250,10 @@ class Simulation:
                 "the simulation plans on zones without headings, so its AGVs must be able to "
                 "turn on the spot (can_spin: true)"
             )
+        turn = primitive(transition(Place.W, 0, 3)[0][0], (0.0, 0.0), self.size)
+        self.turn_limit = speed_limit(
+            turn, params.max_speed, params.lateral_acceleration, params.turn_rate
+        )
         self.reach = params.footprint_radius + TRACKING
         """How far an AGV reaches from its path: its footprint plus the tracking error."""
         n = len(setup.starts)
@@ -232,21 +276,11 @@ class Simulation:
                 raise ParameterError(
                     f"missions go from station {a!r} to {b!r}, which no way connects on this floor"
                 )
-        if options.planner == "epibt":
-            # no clock (think=inf, 3 sweeps): the same plans on any machine
-            self.planner: EpibtPlanner | PaperPlanner = EpibtPlanner(
-                self.lattice, n, model="mapf", depth=PLAN_DEPTH, seed=options.seed,
-                tables=self.tables, think=math.inf, sweeps=3, acyclic=True,
-            )  # fmt: skip
-            self.planner.STALL = STALL_STEPS
-            self.planner.ESCAPES = ESCAPES
-            # waiting costs a real AGV nothing, a move back and forth a stop, a spin and a
-            # start: AGVs wait for their way to open instead of shuttling (unlike on LoRR)
-            self.planner.RESTLESS = False
-        else:
-            self.planner = PaperPlanner(
-                self.lattice, n, seed=options.seed, tables=self.tables, turning=False
-            )
+        self.blocked = np.zeros(self.lattice.n_vertices, dtype=np.bool_)
+        """Zones closed to AGVs (by the twin, from a new map, or by an operator)."""
+        self.plan_lattice = self.lattice
+        """What the second layer plans on: the floor without the edges into closed zones."""
+        self.planner = self._make_planner()
         # the second layer: planned positions, missions
         self.front = starts.copy()
         self.mission: list[Mission | None] = [None] * n
@@ -256,8 +290,23 @@ class Simulation:
         self.can_park = parking_zones(self.lattice, list(self.stations.values()))
         self.park = np.full(n, -1, dtype=np.int64)  # each idle AGV's parking zone (-1: none)
         self.claimed: set[int] = set()
-        self.future: deque[Mission] = deque(setup.missions)
-        self.next_plan = 0.0
+        self.future: deque[Mission] = deque(sorted(setup.missions, key=lambda m: m.release))
+        self.by_id = {m.id: m for m in setup.missions}
+        self.next_plan = options.start
+        self.errand = np.full(n, -1, dtype=np.int64)  # the charger each AGV is sent to, -1
+        self.errand_name: list[str | None] = [None] * n
+        self.errand_planned = np.zeros(n, dtype=np.bool_)  # its visit is on the route
+        self.charge_to = np.zeros(n)  # Wh at which it leaves the charger
+        self.charge_for = np.zeros(n)  # seconds it stays at most
+        self.charging = np.zeros(n, dtype=np.bool_)  # standing on a charger, charging
+        self.reserved = np.zeros(n, dtype=np.bool_)  # to get no new mission (e.g. low battery)
+        self.notices: list[Notice] = []
+        self.scans: list[RangeScan] = []
+        self.next_scan = options.start
+        self.cut_at = np.full(n, -1, dtype=np.int64)  # each AGV's blocked exit when aborting
+        self.detour: list[deque[tuple[float, float, float, float]]] = [deque() for _ in range(n)]
+        self.detouring = np.zeros(n, dtype=np.bool_)
+        self.frozen = np.zeros(n, dtype=np.bool_)  # a simulated fault: the drive does not move
         # the first layer: routes, zone queues, the current maneuver
         self.route: list[deque[int | Dwell]] = [deque() for _ in range(n)]
         self.todo: list[deque[tuple[Maneuver, int, int]]] = [deque() for _ in range(n)]
@@ -291,20 +340,44 @@ class Simulation:
         self.cap_limit = np.full((n, LOOKAHEAD), np.inf)
         self.dirty = np.ones(n, dtype=np.bool_)
         # the physical layer and the measurements
-        self.state = fleet(cx, cy, self.pyaw, params)
-        self.t = 0.0
+        charges = 1.0 if setup.charges is None else np.asarray(setup.charges, dtype=np.float64)
+        self.state = fleet(cx, cy, self.pyaw, params, charges)
+        self.truth = setup.world
+        if self.truth is not None:
+            self.truth.attach(self.lattice, self.size, self.cols)
+        self.touching_obstacles = 0
+        self.t = options.start
         self.ticks = 0
         self.metrics = Metrics()
-        self.last_progress = np.zeros(n)
+        self.last_progress = np.full(n, options.start)
         self.aim = np.full(n, -1, dtype=np.int64)  # each AGV's planned target ...
         self.best = np.zeros(n, dtype=np.int64)  # ... the nearest it got to it ...
-        self.nearer_at = np.zeros(n)  # ... and when
+        self.nearer_at = np.full(n, options.start)  # ... and when
         self.stuck = np.zeros(n, dtype=np.bool_)
         self.braking = np.zeros(n, dtype=np.bool_)
         self.in_contact = 0
         self.occupancy = np.zeros(graph.n_zones)
         self.recorded: list[NDArray[np.float64]] = []
-        self.next_record = 0.0
+        self.next_record = options.start
+
+    def _make_planner(self) -> EpibtPlanner | PaperPlanner:
+        """A planner on :attr:`plan_lattice` (made anew when zones close or open)."""
+        options, n = self.options, self.n
+        if options.planner == "epibt":
+            # no clock (think=inf, 3 sweeps): the same plans on any machine
+            planner = EpibtPlanner(
+                self.plan_lattice, n, model="mapf", depth=PLAN_DEPTH, seed=options.seed,
+                tables=self.tables, think=math.inf, sweeps=3, acyclic=True,
+            )  # fmt: skip
+            planner.STALL = STALL_STEPS
+            planner.ESCAPES = ESCAPES
+            # waiting costs a real AGV nothing, a move back and forth a stop, a spin and a
+            # start: AGVs wait for their way to open instead of shuttling (unlike on LoRR)
+            planner.RESTLESS = False
+            return planner
+        return PaperPlanner(
+            self.plan_lattice, n, seed=options.seed, tables=self.tables, turning=False
+        )
 
     # geometry -------------------------------------------------------------------------------
 
@@ -337,6 +410,7 @@ class Simulation:
         if self.t < self.next_plan:
             return False
         heading_somewhere = self.working | (self.park >= 0) & (self.park != self.front)
+        heading_somewhere |= (self.errand >= 0) & ~self.errand_planned
         return bool((heading_somewhere & (self.pending <= 1)).any())
 
     def _parking(self) -> None:
@@ -344,16 +418,16 @@ class Simulation:
         and with no other AGV parked beside it, so that traffic can pass between parked AGVs
         (an AGV left where it finished blocks the station, or seals an aisle). When every
         such zone is taken, zones beside parked AGVs are used too."""
-        nbr = self.lattice.nbr
+        nbr = self.plan_lattice.nbr
         for i in range(self.n):
-            if self.mission[i] is not None:
+            if self.mission[i] is not None or self.errand[i] >= 0:
                 if self.park[i] >= 0:
                     self.claimed.discard(int(self.park[i]))
                     self.park[i] = -1
                 continue
             if self.park[i] >= 0:
                 continue
-            free = self.can_park.copy()
+            free = self.can_park & ~self.blocked
             taken = np.array(sorted(self.claimed), dtype=np.int64)
             free[taken] = False
             spaced = free.copy()
@@ -379,6 +453,8 @@ class Simulation:
         target = np.where(self.park >= 0, self.park, self.front).astype(np.int32)
         after = np.full(self.n, -1, dtype=np.int32)
         rest = np.zeros(self.n, dtype=np.int64)
+        errands = self.errand >= 0
+        target[errands] = self.errand[errands]
         for i, m in enumerate(self.mission):
             if m is None:
                 continue
@@ -411,6 +487,11 @@ class Simulation:
                 self.head[u] = i
             self.dirty[i] = True
         self.front = nxt
+        arrived = (self.errand >= 0) & ~self.errand_planned & (self.front == self.errand)
+        for i in np.flatnonzero(arrived).tolist():
+            self.route[i].append(Dwell(float(self.charge_for[i]), -1, False, charge=True))
+            self.errand_planned[i] = True
+            self.dirty[i] = True
         for i, m in enumerate(self.mission):
             if m is not None and self.front[i] == goals.target[i]:
                 self.route[i].append(Dwell(self.options.dwell, m.id, bool(self.phase[i] == 1)))
@@ -432,7 +513,7 @@ class Simulation:
         while self.future and self.future[0].release <= self.t:
             self.waiting.append(self.future.popleft())
             self.metrics.missions_released += 1
-        free = np.flatnonzero(~self.working)
+        free = np.flatnonzero(~self.working & (self.errand < 0) & ~self.reserved)
         unserved: deque[Mission] = deque()  # no free AGV can reach their origin now
         while self.waiting and free.size:
             m = self.waiting.popleft()
@@ -446,8 +527,204 @@ class Simulation:
             self.working[best] = True
             self.nearer_at[best] = self.t
             self.phase[best] = 0
+            self.notices.append(Notice(self.t, best, "assigned", m.id))
             free = np.delete(free, k)
         self.waiting.extendleft(reversed(unserved))  # in release order, first in line
+
+    # what the twin may do -------------------------------------------------------------------
+
+    def send_to_charger(self, i: int, station: str, until_wh: float, seconds: float) -> None:
+        """Send AGV i (without a mission) to charge at ``station`` until ``until_wh`` or for
+        at most ``seconds``; the second layer plans its way there.
+
+        Raises:
+            ParameterError: for an unknown station, or an AGV that has work.
+        """
+        if station not in self.stations:
+            raise ParameterError(f"unknown charging station {station!r}")
+        if self.mission[i] is not None or self.errand[i] >= 0:
+            raise ParameterError(f"AGV {i} has a mission or errand; send it to charge after it")
+        self.errand[i] = self.stations[station]
+        self.errand_name[i] = station
+        self.errand_planned[i] = False
+        self.charge_to[i], self.charge_for[i] = until_wh, seconds
+        if self.park[i] >= 0:
+            self.claimed.discard(int(self.park[i]))
+            self.park[i] = -1
+
+    def hold_back(self, i: int, held: bool) -> None:
+        """Give AGV i no new missions (``held``), or let it have them again."""
+        self.reserved[i] = held
+
+    def close_zones(self, closed: NDArray[np.bool_]) -> list[int]:
+        """Close exactly the zone vertices ``closed`` to AGVs (and open the others).
+
+        The second layer plans round closed zones from now on (an AGV that stands in one
+        stays until it opens). An AGV whose route crosses a
+        newly closed zone is replanned: its route is cut back before that zone (the station
+        visits after it are undone), and one that is heading into it goes back to the centre
+        of the zone it is in first. Returns the AGVs replanned.
+        """
+        closed = np.asarray(closed, dtype=np.bool_)
+        if np.array_equal(closed, self.blocked):
+            return []
+        newly = closed & ~self.blocked
+        self.blocked = closed.copy()
+        # as in eq. (1), a closed zone's row and column of H are zero: no way in or out (an
+        # AGV standing in one waits until it opens; distances stay symmetric)
+        nbr = self.lattice.nbr.copy()
+        nbr[(nbr >= 0) & closed[np.maximum(nbr, 0)]] = -1
+        nbr[closed] = -1
+        self.plan_lattice = Lattice(self.lattice.vertex_of_zone, self.lattice.zone_of_vertex, nbr)
+        self.tables = DistanceTables(self.plan_lattice)
+        self.planner = self._make_planner()
+        self.metrics.map_changes += 1
+        for i in np.flatnonzero(self.park >= 0).tolist():
+            if closed[self.park[i]]:
+                self.claimed.discard(int(self.park[i]))
+                self.park[i] = -1
+        hit = [i for i in range(self.n) if self._cut(i, newly)]
+        self.metrics.replans += len(hit)
+        for i in hit:
+            self.notices.append(Notice(self.t, i, "replanned"))
+        self.dirty[:] = True
+        return hit
+
+    def _cut(self, i: int, closed: NDArray[np.bool_]) -> bool:
+        """Cut AGV i's plan back before the first zone of ``closed`` on it (see
+        :meth:`close_zones`); False when none is on it."""
+        route = self.route[i]
+        exits = [e for _, _, e in self.todo[i] if e >= 0]
+        current = int(self.exit[i]) if self.cut_at[i] < 0 else -1
+        if current >= 0 and closed[current]:  # heading into it: back to this zone's centre
+            self._drop_todo(i)
+            self._drop_route(i, 0)
+            self.cut_at[i] = current
+            self.front[i] = self.zone[i]
+            return True
+        if any(closed[e] for e in exits):
+            self._drop_todo(i)
+            self._drop_route(i, 0)
+            self.front[i] = current if current >= 0 else self.zone[i]
+            return True
+        for k, entry in enumerate(route):
+            if isinstance(entry, int) and closed[entry]:
+                self._drop_route(i, k)
+                kept = [e for e in route if isinstance(e, int)]
+                self.front[i] = (
+                    kept[-1]
+                    if kept
+                    else (exits[-1] if exits else (current if current >= 0 else self.zone[i]))
+                )
+                return True
+        return False
+
+    def _drop_todo(self, i: int) -> None:
+        for _, _, e in reversed(self.todo[i]):
+            if e >= 0:
+                self._unqueue(i, e)
+        self.todo[i].clear()
+
+    def _drop_route(self, i: int, k: int) -> None:
+        """Drop AGV i's route entries from the k-th on, undoing their station visits."""
+        route = self.route[i]
+        while len(route) > k:
+            entry = route.pop()
+            if isinstance(entry, Dwell):
+                self._undo_visit(i, entry)
+            else:
+                self._unqueue(i, entry)
+                self.pending[i] -= 1
+
+    def _undo_visit(self, i: int, d: Dwell) -> None:
+        if d.charge:
+            self.errand_planned[i] = False
+        elif d.delivery:  # the delivery is to be planned again
+            newer = self.mission[i]
+            if newer is not None and newer.id != d.mission:  # given meanwhile: back in line
+                self.waiting.appendleft(newer)
+            self.mission[i] = self.by_id[d.mission]
+            self.working[i] = True
+            self.phase[i] = 1
+            self.notices.append(Notice(self.t, i, "assigned", d.mission))
+        else:
+            self.phase[i] = 0
+
+    def _unqueue(self, i: int, v: int) -> None:
+        """Take AGV i's last place in zone v's queue."""
+        q = self.queue[v]
+        for k in range(len(q) - 1, -1, -1):
+            if q[k] == i:
+                del q[k]
+                break
+        head = q[0] if q else -1
+        if head != self.head[v]:
+            self.head[v] = head
+            if head >= 0:
+                self.dirty[head] = True
+
+    def _start_detour(self, i: int) -> None:
+        """AGV i stands short of a zone that was closed: spin to face its own zone's centre,
+        drive there slowly, and spin to the nearest of the four headings."""
+        cx, cy = self.centre(int(self.zone[i]))
+        x, y, yaw = float(self.state.x[i]), float(self.state.y[i]), float(self.state.yaw[i])
+        d = math.hypot(float(cx) - x, float(cy) - y)
+        steps = self.detour[i]
+        if d > 2 * DONE:
+            face = math.atan2(float(cy) - y, float(cx) - x)
+            steps.append((face, x, y, 0.0))
+            steps.append((face, x, y, d))
+            yaw = face
+        heading = round(-yaw / (math.pi / 2)) % 4  # headings count clockwise: 0 E, 1 S, ...
+        steps.append((yaw_of(heading), float(cx), float(cy), 0.0))
+        self.heading[i] = heading
+        self.detouring[i] = True
+        self._detour_step(i)
+
+    def _detour_step(self, i: int) -> None:
+        yaw, x, y, length = self.detour[i].popleft()
+        self.kind[i] = DRIVE if length > 0 else int(Kind.SPIN)
+        self.px[i], self.py[i], self.pyaw[i] = x, y, (yaw if length > 0 else self.state.yaw[i])
+        self.plen[i], self.pcurv[i] = length, 0.0
+        self.spin_to[i] = yaw
+        self.limit[i] = DETOUR_SPEED
+        self.exit[i] = -1
+        self.need[i] = self.release[i] = np.inf
+        self.sigma[i] = 0.0
+        self.dirty[i] = True
+
+    def _detoured(self, i: int) -> None:
+        """AGV i is back at its zone's centre: let go of the closed zone and the one behind."""
+        self.place[i] = Place.CENTRE
+        if i in self.queue[int(self.cut_at[i])]:
+            self._unqueue(i, int(self.cut_at[i]))
+        if self.behind[i] >= 0:
+            self._release(i)
+        self.cut_at[i] = -1
+        self.detouring[i] = False
+        self.kind[i] = IDLE
+
+    def path_of(self, i: int) -> list[int]:
+        """AGV i's way as the twin shows it: the zones it is in and holds, its planned route,
+        then the shortest way on from there to its current target (vertex ids)."""
+        way = [int(self.zone[i])]
+        if self.exit[i] >= 0 and self.cut_at[i] < 0:
+            way.append(int(self.exit[i]))
+        way += [e for _, _, e in self.todo[i] if e >= 0]
+        way += [e for e in self.route[i] if isinstance(e, int)]
+        target = int(self._targets().target[i])
+        row = self.tables.row(target)
+        v, nbr = way[-1], self.plan_lattice.nbr
+        while row[v] > 0 and row[v] < UNREACHABLE and len(way) < 4 * self.lattice.n_vertices:
+            v = next(int(u) for u in nbr[v] if u >= 0 and row[u] == row[v] - 1)
+            way.append(v)
+        return way
+
+    def unstick(self, i: int) -> None:
+        """Have the next plan step start an escape (a complete plan, LaCAM, in a region) for
+        AGV i, as if it had been stuck for long (EPIBT only; the paper's planner has none)."""
+        if isinstance(self.planner, EpibtPlanner):
+            self.planner.still[i] = max(int(self.planner.still[i]), self.planner.STALL)
 
     # the first layer -------------------------------------------------------------------------
 
@@ -469,6 +746,11 @@ class Simulation:
 
     def _advance(self, i: int) -> None:
         """AGV i finished its maneuver (or idles): take the next one from its route."""
+        if self.detouring[i]:
+            if self.detour[i]:
+                self._detour_step(i)
+                return
+            self._detoured(i)
         kind = int(self.kind[i])
         if kind in (int(Kind.STRAIGHT), int(Kind.LEFT), int(Kind.RIGHT), int(Kind.START)):
             old = int(self.zone[i])
@@ -492,6 +774,10 @@ class Simulation:
                 assert isinstance(entry, Dwell)
                 self.dwelling[i] = entry
                 self.until[i] = self.t + entry.seconds
+                if entry.charge:
+                    self.charging[i] = True
+                    self.metrics.charging_events += 1
+                    self.notices.append(Notice(self.t, i, "charging", self.errand_name[i]))
             self._set(i, m, zone, exit_to)
         else:
             self.kind[i] = IDLE
@@ -504,9 +790,10 @@ class Simulation:
         if route and isinstance(route[0], int):
             u = int(route[0])
             moves, _ = transition(place, heading, self._direction(zone, u), self.params.can_spin)
-            if moves[0].kind in TURNS and not self._holds(i, u):
+            if moves[0].kind in TURNS and not (self._holds(i, u) and self._slow_for(i, 0.0)):
                 # a turning AGV reaches into the zones before and after at once: without the
-                # one after, stop at the centre (clear of both) and go on from there
+                # one after, stop at the centre (clear of both) and go on from there; so too
+                # when the turn came into the route too late to slow down for it
                 self.todo[i].append((transition(place, heading, STAY)[0][0], zone, -1))
                 return
             route.popleft()
@@ -526,9 +813,16 @@ class Simulation:
         self.dwelling[i] = None
         self.until[i] = np.inf
         if d.delivery:
-            m = self.setup.missions[d.mission]
+            m = self.by_id[d.mission]
             self.metrics.missions_completed += 1
             self.metrics.mission_seconds.append(self.t - m.release)
+            self.notices.append(Notice(self.t, i, "delivered", m.id))
+        if d.charge:
+            self.charging[i] = False
+            self.errand[i] = -1
+            self.errand_planned[i] = False
+            self.errand_name[i] = None
+            self.notices.append(Notice(self.t, i, "charged"))
 
     def _release(self, i: int) -> None:
         v = int(self.behind[i])
@@ -541,7 +835,14 @@ class Simulation:
             self.dirty[q[0]] = True
 
     def _holds(self, i: int, v: int) -> bool:
-        return bool(self.head[v] == i)
+        return bool(self.head[v] == i and not self.blocked[v])
+
+    def _slow_for(self, i: int, ahead: float) -> bool:
+        """Whether AGV i can slow down to a turn's speed ``ahead`` metres on (90-degree turns
+        all have one limit)."""
+        a = BRAKING * self.params.acceleration
+        v = float(self.state.v[i])
+        return v * v - 2 * a * max(ahead, 0.0) <= (self.turn_limit + TURN_SLACK) ** 2
 
     def _limit(self, p: Primitive) -> float:
         a = self.params
@@ -555,6 +856,9 @@ class Simulation:
         kind = int(self.kind[i])
         if kind in (IDLE, int(Kind.WAIT), int(Kind.SPIN)):
             self.stop[i] = 0.0
+            return
+        if kind == DRIVE or self.cut_at[i] >= 0:  # a detour's drive, or standing to start one
+            self.stop[i] = self.plen[i] if kind == DRIVE else 0.0
             return
         if self.exit[i] >= 0 and not self._holds(i, int(self.exit[i])):
             self.stop[i] = max(0.0, self.need[i] - MARGIN)
@@ -585,6 +889,9 @@ class Simulation:
             p = primitive(m, (float(cx), float(cy)), self.size)
             if m.kind in (Kind.SPIN, Kind.WAIT):
                 stop = offset
+                break
+            if m.kind in TURNS and not self._slow_for(i, offset - float(self.sigma[i])):
+                stop = offset + self.size / 2  # too fast for it: a stop at the centre (_expand)
                 break
             self.cap_start[i, k] = offset
             self.cap_limit[i, k] = self._limit(p)
@@ -638,36 +945,68 @@ class Simulation:
         for i in np.flatnonzero(self.dirty).tolist():
             self._look(i)
         self.dirty[:] = False
+        dt = self.options.dt
+        obstacles = None
+        if self.truth is not None:
+            s = self.state
+            self.truth.tick(self.t, dt, s.x, s.y, self.params.footprint_radius, self.head)
+            obstacles = self.truth.discs()
         ref = self._reference()
-        brake = safety_stops(self.state, ref.v, self.params, self.options.dt, ref.curvature)
+        brake = safety_stops(self.state, ref.v, self.params, dt, ref.curvature, obstacles)
         # belt and braces: whatever the profile says, no AGV reaches into a zone it does not hold
         ahead = np.maximum(self.exit, 0)
-        brake |= (self.exit >= 0) & (self.head[ahead] != self.ids) & (self.sigma >= self.need)
+        held = (self.head[ahead] == self.ids) & ~self.blocked[ahead]
+        brake |= (self.exit >= 0) & ~held & (self.sigma >= self.need)
+        aborting = (self.cut_at >= 0) & ~self.detouring
+        brake |= aborting | self.frozen
         before = self.state
-        command = track(before, ref, self.params, brake)
-        self.state = step(before, command, self.options.dt, self.params)
-        self.t = (self.ticks + 1) * self.options.dt
+        command = track(before, ref, self.params, brake, self.charging)
+        self.state = step(before, command, dt, self.params)
+        self.t = self.options.start + (self.ticks + 1) * self.options.dt
         self.ticks += 1
         moved = self.state.odometer - before.odometer
         travelling = ~np.isin(self.kind, (IDLE, int(Kind.WAIT), int(Kind.SPIN)))
         along = np.clip(self._project(), self.sigma, self.plen)  # never back: progress is kept
         self.sigma = np.where(travelling, along, self.sigma)
-        self._measure(brake, moved)
+        self._measure(brake, moved, obstacles)
+        self._scan()
         for i in np.flatnonzero((self.behind >= 0) & (self.sigma >= self.release)).tolist():
             self._release(i)
+        for i in np.flatnonzero(aborting & (self.state.v < 1e-3)).tolist():
+            self._start_detour(i)
         spun = (self.kind == int(Kind.SPIN)) & (np.abs(wrap(self.state.yaw - self.spin_to)) < SPUN)
-        done = travelling & (self.plen - self.sigma < DONE)
-        dwelt = (self.kind == int(Kind.WAIT)) & (self.until <= self.t + 1e-9)
+        done = travelling & (self.plen - self.sigma < DONE) & ~aborting
+        full = self.charging & (self.state.charge_wh >= self.charge_to)
+        dwelt = (self.kind == int(Kind.WAIT)) & ((self.until <= self.t + 1e-9) | full)
         for i in np.flatnonzero(done | spun | dwelt).tolist():
             self._advance(i)
 
-    def _measure(self, brake: NDArray[np.bool_], moved: NDArray[np.float64]) -> None:
+    def _scan(self) -> None:
+        """Every sensor period, each AGV scans the true floor (the twin fuses the scans)."""
+        sensor, world = self.setup.sensor, self.truth
+        if sensor is None or world is None or self.t + 1e-9 < self.next_scan:
+            return
+        s, r = self.state, self.params.footprint_radius
+        rows, cols = world.pixel(s.x, s.y)
+        ranges = scan(world.occupied(s.x, s.y, r), rows, cols, s.yaw, world.resolution, sensor,
+                      start=r + 2 * world.resolution)  # fmt: skip
+        self.scans.append(RangeScan(self.t, s.x.copy(), s.y.copy(), s.yaw.copy(), ranges))
+        self.next_scan += sensor.period
+
+    def _measure(
+        self, brake: NDArray[np.bool_], moved: NDArray[np.float64], obstacles: Discs | None
+    ) -> None:
         m = self.metrics
         m.safety_stops += int((brake & ~self.braking).sum())
         self.braking = brake
         touching = contacts(self.state, self.params)
         m.collisions += max(0, touching - self.in_contact)
         self.in_contact = touching
+        if obstacles is not None:
+            touching = obstacle_contacts(self.state, self.params, obstacles)
+            m.obstacle_contacts += max(0, touching - self.touching_obstacles)
+            self.touching_obstacles = touching
+        m.min_soc = min(m.min_soc, float(self.state.charge_wh.min()) / self.params.battery_wh)
         # Stuck: an AGV with a route that does not move (it waits for a zone for ever), or
         # one with a mission whose plan does not get it nearer its station (a livelock).
         busy = (self.pending > 0) | ~np.isin(self.kind, (IDLE, int(Kind.WAIT)))
@@ -695,7 +1034,7 @@ class Simulation:
 
     def run(self, progress: Progress | None = None) -> Metrics:
         """Run for the options' duration; ``progress(t)`` is called now and then."""
-        total = round(self.options.duration / self.options.dt)
+        total = round((self.options.duration - self.options.start) / self.options.dt)
         report = max(1, round(1.0 / self.options.dt))
         if self.ticks == 0:
             self._record()  # the start

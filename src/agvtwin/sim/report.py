@@ -32,9 +32,13 @@ def report(sim: Simulation, wall_seconds: float) -> dict[str, object]:
         "distance_m": float(sim.state.odometer.sum()),
         "energy_wh": float(sim.state.energy_wh.sum()),
         "collisions": m.collisions,
+        "obstacle_contacts": m.obstacle_contacts,
         "safety_stops": m.safety_stops,
         "deadlocks": m.deadlocks,
         "deadlock_after_seconds": sim.options.deadlock_after,
+        "charging_events": m.charging_events,
+        "min_soc": m.min_soc,
+        "replans": m.replans,
         "plan_steps": m.plan_steps,
         "plan_seconds": m.plan_seconds,
         "zone_occupancy": {

@@ -35,8 +35,10 @@ from agvtwin.errors import AgvtwinError, describe_validation_error
 from agvtwin.floor.example import example_map_path
 from agvtwin.floor.model import FloorModel, FloorOptions, load_floor
 from agvtwin.physical.model import AgvParams
+from agvtwin.physical.sensor import RangeSensor
 from agvtwin.sim.engine import SIM_PLANNERS, Setup, SimOptions
 from agvtwin.sim.missions import listed_missions, matrix_missions
+from agvtwin.sim.world import Pallet, Walker, World
 
 HEADINGS = {"E": 0, "S": 1, "W": 2, "N": 3}
 
@@ -95,20 +97,109 @@ class AgvSpec(_Strict):
     charging_w: Annotated[float, Field(gt=0)] = AgvParams.charging_w
 
 
+Share = Annotated[float, Field(ge=0, le=1)]
+
+
 class FleetSpec(_Strict):
     """The fleet: how many AGVs, where they start (zones or station names; default: spread
-    over free zones that are not stations, by the seed), their heading and parameters."""
+    over free zones that are not stations, by the seed), their heading, their batteries'
+    state of charge at the start (one share for all, or one per AGV) and parameters."""
 
     count: Annotated[int, Field(ge=1)] = 1
     starts: list[tuple[int, int] | str] | None = None
     heading: Literal["E", "S", "W", "N"] = "E"
+    charge: Share | list[Share] = 1.0
     agv: AgvSpec = AgvSpec()
 
     @model_validator(mode="after")
     def _starts_match(self) -> FleetSpec:
         if self.starts is not None and len(self.starts) != self.count:
             raise ValueError(f"{len(self.starts)} starts given for {self.count} AGVs")
+        if isinstance(self.charge, list) and len(self.charge) != self.count:
+            raise ValueError(f"{len(self.charge)} charges given for {self.count} AGVs")
         return self
+
+
+class PalletSpec(_Strict):
+    """A pallet put down in ``zone`` at ``appear`` s and taken away at ``remove`` s."""
+
+    zone: tuple[int, int]
+    appear: Annotated[float, Field(ge=0)] = 0.0
+    remove: Annotated[float, Field(gt=0)] | None = None
+    size: Annotated[float, Field(gt=0)] = 0.8
+
+
+class WalkerSpec(_Strict):
+    """A person walking through ``waypoints`` (zones) from ``start`` s."""
+
+    waypoints: Annotated[list[tuple[int, int]], Field(min_length=1)]
+    speed: Annotated[float, Field(gt=0)] = 1.0
+    radius: Annotated[float, Field(gt=0)] = 0.3
+    start: Annotated[float, Field(ge=0)] = 0.0
+    loop: bool = True
+
+
+class ObstacleSpec(_Strict):
+    """Things on the floor that are not on the map: the twin learns of them from the AGVs'
+    range sensors."""
+
+    pallets: list[PalletSpec] = []
+    walkers: list[WalkerSpec] = []
+
+
+class SensorSpec(_Strict):
+    """The AGVs' range sensor."""
+
+    range: Annotated[float, Field(gt=0)] = 5.0
+    fov: Annotated[float, Field(gt=0, le=360)] = 270.0
+    rays: Annotated[int, Field(ge=1)] = 91
+    period: Annotated[float, Field(gt=0)] = 0.5
+
+
+class ChargingSpec(_Strict):
+    """The charging service (see :class:`agvtwin.twin.services.ReserveCharging`)."""
+
+    reserve: Share = 0.15
+    target: Share = 0.6
+    max_seconds: Annotated[float, Field(gt=0)] = 1800.0
+
+
+class MonitorSpec(_Strict):
+    """The deadlock and livelock monitor."""
+
+    after: Annotated[float, Field(gt=0)] = 120.0
+
+
+class FaultSpec(_Strict):
+    """Fault detection."""
+
+    silent_after: Annotated[float, Field(gt=0)] = 3.0
+    stuck_after: Annotated[float, Field(gt=0)] = 90.0
+    tolerance: Annotated[float, Field(gt=0)] = 0.5
+
+
+class InjectSpec(_Strict):
+    """A fault to inject into a simulated AGV (index from 0): ``silent`` (stops reporting)
+    or ``stall`` (stops moving), from ``at`` for ``seconds``."""
+
+    agv: Annotated[int, Field(ge=0)]
+    at: Annotated[float, Field(ge=0)]
+    seconds: Annotated[float, Field(gt=0)]
+    kind: Literal["silent", "stall"] = "silent"
+
+
+class TwinSpec(_Strict):
+    """The digital twin: timing, the AGVs' sensors and the services."""
+
+    cycle: Annotated[float, Field(gt=0)] = 0.5
+    recalculation: Annotated[float, Field(gt=0)] = 2.0
+    forget_after: Annotated[float, Field(gt=0)] = 30.0
+    state_interval: Annotated[float, Field(gt=0)] = 1.0
+    sensor: SensorSpec | None = SensorSpec()
+    charging: ChargingSpec = ChargingSpec()
+    monitor: MonitorSpec = MonitorSpec()
+    faults: FaultSpec = FaultSpec()
+    inject: list[InjectSpec] = []
 
 
 class ListedMission(_Strict):
@@ -142,6 +233,8 @@ class Scenario(_Strict):
     duration: Annotated[float, Field(gt=0)] = 3600.0
     dt: Annotated[float, Field(gt=0, le=0.1)] = 0.1
     deadlock_after: Annotated[float, Field(gt=0)] = 120.0
+    obstacles: ObstacleSpec = ObstacleSpec()
+    twin: TwinSpec = TwinSpec()
 
     @model_validator(mode="after")
     def _names(self) -> Scenario:
@@ -254,9 +347,26 @@ def resolve(
     missions = matrix_missions(per_hour, duration, seed) if per_hour else []
     listed = [(m.at, m.origin, m.destination) for m in scenario.missions.listed]
     missions = listed_missions([(m.release, m.origin, m.destination) for m in missions] + listed)
+    charge = scenario.fleet.charge
+    charges = [float(c) for c in charge] if isinstance(charge, list) else [float(charge)] * count
+    if len(charges) != count:  # the fleet was resized: one share for all
+        charges = [min(charges)] * count
+    obstacles = scenario.obstacles
+    world = None
+    if obstacles.pallets or obstacles.walkers or scenario.twin.sensor is not None:
+        world = World(
+            ~floor.grid.free_mask(), floor.grid.resolution, floor.zones.row0, floor.zones.col0,
+            [Pallet((p.zone[0], p.zone[1]), p.appear, p.remove, p.size) for p in obstacles.pallets],
+            [Walker(tuple((a, b) for a, b in w.waypoints), w.speed, w.radius, w.start, w.loop)
+             for w in obstacles.walkers],
+        )  # fmt: skip
+    sensor = None
+    if (spec := scenario.twin.sensor) is not None:
+        sensor = RangeSensor(spec.range, spec.fov, spec.rays, spec.period)
     setup = Setup(
-        graph, stations, starts, [HEADINGS[scenario.fleet.heading]] * count, params, missions
-    )
+        graph, stations, starts, [HEADINGS[scenario.fleet.heading]] * count, params, missions,
+        charges, world, sensor,
+    )  # fmt: skip
     options = SimOptions(
         dt=scenario.dt, duration=duration, dwell=scenario.missions.dwell,
         deadlock_after=scenario.deadlock_after, planner=planner or scenario.planner, seed=seed,

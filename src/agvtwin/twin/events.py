@@ -68,11 +68,15 @@ class PathPlanned:
 
 @dataclass(frozen=True)
 class MapUpdated:
-    """A new floor graph replaced the old one; ``changed`` are the zones whose state changed."""
+    """A graph regenerated from the latest map replaced the old one: ``changed`` are the zones
+    whose state changed, ``closed`` all zones the latest map closes (free in the floor model,
+    not free now), ``replanned`` the AGVs whose paths the change cut."""
 
     t: float
     version: int
     changed: tuple[Zone, ...] = ()
+    closed: tuple[Zone, ...] = ()
+    replanned: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -126,6 +130,23 @@ class FaultCleared:
 
 
 @dataclass(frozen=True)
+class AlarmRaised:
+    """A service raised an alarm about an AGV (e.g. no progress for too long)."""
+
+    t: float
+    agv: str
+    reason: str
+
+
+@dataclass(frozen=True)
+class AlarmCleared:
+    """An AGV's alarm is over."""
+
+    t: float
+    agv: str
+
+
+@dataclass(frozen=True)
 class ConnectionChanged:
     """An AGV's connection to the twin came up or went down."""
 
@@ -146,18 +167,20 @@ Event = (
     | ChargingStopped
     | FaultRaised
     | FaultCleared
+    | AlarmRaised
+    | AlarmCleared
     | ConnectionChanged
 )
 EVENT_TYPES: dict[str, type[Any]] = {
     cls.__name__: cls
     for cls in (
         StateReported, MissionAssigned, MissionFinished, PathPlanned, MapUpdated, ZoneBlocked,
-        ZoneUnblocked, ChargingStarted, ChargingStopped, FaultRaised, FaultCleared,
-        ConnectionChanged,
+        ZoneUnblocked, ChargingStarted, ChargingStopped, FaultRaised, FaultCleared, AlarmRaised,
+        AlarmCleared, ConnectionChanged,
     )
 }  # fmt: skip
 _ZONES = {"zone"}
-_ZONE_LISTS = {"path", "changed"}
+_ZONE_LISTS = {"path", "changed", "closed"}
 
 
 def to_record(event: Event) -> dict[str, Any]:
@@ -192,6 +215,9 @@ def from_record(record: dict[str, Any]) -> Event:
                 values[key] = _zone(values[key])
         for key in _ZONE_LISTS & values.keys():
             values[key] = tuple(_zone(z) for z in values[key])
+        for key, value in values.items():
+            if isinstance(value, list):  # other sequences (names) are tuples too
+                values[key] = tuple(value)
         event: Event = cls(**values)
     except (TypeError, ValueError) as exc:
         raise TwinError(f"{kind}: {exc}") from exc

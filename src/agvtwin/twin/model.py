@@ -14,6 +14,8 @@ from enum import StrEnum
 from types import MappingProxyType
 
 from agvtwin.twin.events import (
+    AlarmCleared,
+    AlarmRaised,
     ChargingStarted,
     ChargingStopped,
     ConnectionChanged,
@@ -53,7 +55,8 @@ class AgvTwin:
         operating_s: time it has been reporting since it first did.
         mission: the mission it carries, if any; ``path`` its planned zone path.
         charger: the charger it is on, if charging.
-        fault: why it is faulty, if it is.
+        fault: why it is faulty, if it is; ``alarm`` what a monitor warns of, if anything.
+        delivered: missions it has delivered.
         connected: whether the twin hears from it.
         since: when it first reported; ``seen`` when it last did.
     """
@@ -71,6 +74,8 @@ class AgvTwin:
     path: tuple[Zone, ...] = ()
     charger: str | None = None
     fault: str | None = None
+    alarm: str | None = None
+    delivered: int = 0
     connected: bool = True
     since: float = 0.0
     seen: float = 0.0
@@ -92,7 +97,8 @@ class TwinSnapshot:
     Attributes:
         t: the time of the last event applied.
         map_version: the floor graph's version (0: the one the twin started with).
-        blocked: zones closed to AGVs.
+        blocked: zones an operator closed to AGVs.
+        closed: zones the latest map closes (obstacles seen by the AGVs).
         agvs: the AGVs by name (read-only).
         events: how many events made this snapshot.
     """
@@ -100,6 +106,7 @@ class TwinSnapshot:
     t: float = 0.0
     map_version: int = 0
     blocked: frozenset[Zone] = frozenset()
+    closed: frozenset[Zone] = frozenset()
     agvs: Mapping[str, AgvTwin] = field(default_factory=lambda: MappingProxyType({}))
     events: int = 0
 
@@ -120,7 +127,7 @@ def apply(snapshot: TwinSnapshot, event: Event) -> TwinSnapshot:
     if isinstance(event, MapUpdated):
         if event.version <= snapshot.map_version:
             raise TwinError(f"map version {event.version} is not newer than {snapshot.map_version}")
-        return replace(nxt, map_version=event.version)
+        return replace(nxt, map_version=event.version, closed=frozenset(event.closed))
     if isinstance(event, ZoneBlocked):
         return replace(nxt, blocked=snapshot.blocked | {event.zone})
     if isinstance(event, ZoneUnblocked):
@@ -141,11 +148,11 @@ def apply(snapshot: TwinSnapshot, event: Event) -> TwinSnapshot:
     if isinstance(event, MissionAssigned):
         return _with(nxt, replace(agv, mission=event.mission))
     if isinstance(event, MissionFinished):
-        if agv.mission != event.mission:
-            raise TwinError(
-                f"AGV {event.agv!r} finished mission {event.mission}, but carries {agv.mission}"
-            )
-        return _with(nxt, replace(agv, mission=None, path=()))
+        # a mission may be given to an AGV while it still delivers the one before
+        done = replace(agv, delivered=agv.delivered + 1)
+        if agv.mission == event.mission:
+            done = replace(done, mission=None, path=())
+        return _with(nxt, done)
     if isinstance(event, PathPlanned):
         return _with(nxt, replace(agv, path=event.path))
     if isinstance(event, ChargingStarted):
@@ -159,6 +166,10 @@ def apply(snapshot: TwinSnapshot, event: Event) -> TwinSnapshot:
         return _with(nxt, replace(agv, fault=event.reason))
     if isinstance(event, FaultCleared):
         return _with(nxt, replace(agv, fault=None))
+    if isinstance(event, AlarmRaised):
+        return _with(nxt, replace(agv, alarm=event.reason))
+    if isinstance(event, AlarmCleared):
+        return _with(nxt, replace(agv, alarm=None))
     if isinstance(event, ConnectionChanged):
         return _with(nxt, replace(agv, connected=event.connected))
     raise TwinError(f"the twin does not know the event {type(event).__name__}")

@@ -1,0 +1,197 @@
+"""The in-process simulator behind the :class:`~agvtwin.adapters.protocol.VehicleAdapter`
+protocol (openTCS calls its equivalent the "loopback" driver).
+
+It runs a :class:`~agvtwin.sim.engine.Simulation` and speaks for its AGVs as real ones would:
+each reports its state every ``state_interval`` seconds (VDA 5050 asks for at least one state
+every 30 s; vehicles usually send one a second), with its planned path when that changed; what
+the fleet did in between (missions given and delivered, charging) comes as events with the
+time it happened. Faults can be injected, to try the twin's fault detection: a *silent* AGV
+stops reporting, a *stalled* one stops moving.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from agvtwin.errors import ParameterError
+from agvtwin.maneuver.trajectory import wrap
+from agvtwin.physical.sensor import RangeScan
+from agvtwin.sim.engine import Notice, Simulation
+from agvtwin.twin.events import (
+    ChargingStarted,
+    ChargingStopped,
+    Event,
+    MissionAssigned,
+    MissionFinished,
+    PathPlanned,
+    StateReported,
+    Zone,
+)
+
+FAULT_KINDS = ("silent", "stall")
+
+
+@dataclass(frozen=True)
+class InjectedFault:
+    """AGV ``agv`` (index) is ``kind`` (one of :data:`FAULT_KINDS`) from ``at`` for
+    ``seconds``."""
+
+    agv: int
+    at: float
+    seconds: float
+    kind: str = "silent"
+
+    def __post_init__(self) -> None:
+        if self.kind not in FAULT_KINDS:
+            raise ParameterError(f"unknown fault {self.kind!r}; choose {', '.join(FAULT_KINDS)}")
+
+    def active(self, t: float) -> bool:
+        """Whether the fault is on at time ``t``."""
+        return self.at <= t < self.at + self.seconds
+
+
+class SimAdapter:
+    """The simulated fleet, reached like a real one.
+
+    Args:
+        sim: the simulation to run.
+        state_interval: seconds between each AGV's state reports.
+        faults: faults to inject.
+    """
+
+    def __init__(
+        self, sim: Simulation, state_interval: float = 1.0, faults: Sequence[InjectedFault] = ()
+    ) -> None:
+        if not state_interval > 0:
+            raise ParameterError(f"the state interval must be > 0 s, got {state_interval}")
+        for f in faults:
+            if not 0 <= f.agv < sim.n:
+                raise ParameterError(f"an injected fault names AGV {f.agv}, but there are {sim.n}")
+        self.sim = sim
+        self.state_interval = state_interval
+        self.faults = list(faults)
+        self._names = [f"agv-{i + 1}" for i in range(sim.n)]
+        self._index = {name: i for i, name in enumerate(self._names)}
+        self._next_report = sim.t
+        self._outbox: list[Event] = []
+        self._paths: list[tuple[Zone, ...]] = [() for _ in range(sim.n)]
+        self._report()
+
+    @property
+    def names(self) -> Sequence[str]:
+        """``agv-1``, ``agv-2``, ... in the simulation's order."""
+        return self._names
+
+    @property
+    def now(self) -> float:
+        """The simulation's clock."""
+        return self.sim.t
+
+    def advance(self, until: float) -> None:
+        """Run the simulation up to ``until``, reporting as the AGVs would."""
+        sim = self.sim
+        while sim.t < until - 1e-9:
+            stalled = [f.agv for f in self.faults if f.kind == "stall" and f.active(sim.t)]
+            sim.frozen[:] = False
+            sim.frozen[stalled] = True
+            sim.tick()
+            self._notices()
+            if sim.t + 1e-9 >= self._next_report:
+                self._report()
+
+    def poll(self) -> list[Event]:
+        """The events since the last poll, in time order."""
+        out, self._outbox = self._outbox, []
+        out.sort(key=lambda e: e.t)  # stable: the order within one time stays
+        return out
+
+    def scans(self) -> list[RangeScan]:
+        """The range scans since the last call."""
+        out, self.sim.scans = self.sim.scans, []
+        return out
+
+    def close_zones(self, zones: set[Zone]) -> list[str]:
+        """Close exactly these zones; the AGVs replanned."""
+        sim = self.sim
+        closed = np.zeros(sim.lattice.n_vertices, dtype=np.bool_)
+        cols = sim.cols
+        for a, b in zones:
+            v = sim.lattice.vertex_of_zone[a * cols + b]
+            if v >= 0:
+                closed[v] = True
+        replanned = [self._names[i] for i in sim.close_zones(closed)]
+        self._path_reports(sim.t)  # the new plans at once: the second layer made them now
+        return replanned
+
+    def send_to_charger(self, agv: str, charger: str, until_wh: float, seconds: float) -> None:
+        """Send an AGV to charge."""
+        self.sim.send_to_charger(self._agv(agv), charger, until_wh, seconds)
+
+    def hold_back(self, agv: str, held: bool) -> None:
+        """No new missions for this AGV (or again)."""
+        self.sim.hold_back(self._agv(agv), held)
+
+    def resolve(self, agv: str) -> None:
+        """An escape for this AGV at the next plan step."""
+        self.sim.unstick(self._agv(agv))
+
+    def _agv(self, name: str) -> int:
+        if name not in self._index:
+            raise ParameterError(f"unknown AGV {name!r}; the fleet is {', '.join(self._names)}")
+        return self._index[name]
+
+    def _notices(self) -> None:
+        sim = self.sim
+        for n in sim.notices:
+            event = self._event(n)
+            if event is not None and not self._silent(n.agv, n.t):
+                self._outbox.append(event)
+        sim.notices.clear()
+
+    def _event(self, n: Notice) -> Event | None:
+        name = self._names[n.agv]
+        if n.what == "assigned":
+            return MissionAssigned(n.t, name, int(n.value or 0))
+        if n.what == "delivered":
+            return MissionFinished(n.t, name, int(n.value or 0))
+        if n.what == "charging":
+            return ChargingStarted(n.t, name, str(n.value))
+        if n.what == "charged":
+            return ChargingStopped(n.t, name)
+        return None  # "replanned": the twin asked for it and knows
+
+    def _silent(self, i: int, t: float) -> bool:
+        return any(f.agv == i and f.kind == "silent" and f.active(t) for f in self.faults)
+
+    def _report(self) -> None:
+        sim, t = self.sim, self.sim.t
+        s = sim.state
+        x, y = sim.world(s.x, s.y)
+        yaw = wrap(s.yaw + sim.setup.graph.geometry.corner.yaw)
+        cols = sim.cols
+        for i, name in enumerate(self._names):
+            if self._silent(i, t):
+                continue
+            a, b = divmod(int(sim.lattice.zone_of_vertex[sim.zone[i]]), cols)
+            report = StateReported(
+                t, name, float(x[i]), float(y[i]), float(yaw[i]), float(s.v[i]),
+                float(s.charge_wh[i]), float(s.odometer[i]), (a, b),
+            )  # fmt: skip
+            self._outbox.append(report)
+        self._path_reports(t)
+        self._next_report = t + self.state_interval
+
+    def _path_reports(self, t: float) -> None:
+        """A :class:`PathPlanned` for each AGV whose way changed since the last one."""
+        sim, cols = self.sim, self.sim.cols
+        for i, name in enumerate(self._names):
+            if self._silent(i, t):
+                continue
+            zones = sim.lattice.zone_of_vertex[np.array(sim.path_of(i))]
+            path = tuple((int(z) // cols, int(z) % cols) for z in zones)
+            if path != self._paths[i]:
+                self._paths[i] = path
+                self._outbox.append(PathPlanned(t, name, path))

@@ -1,0 +1,113 @@
+"""The composition root: a scenario in, the simulated fleet, its twin and services wired up.
+
+:func:`build` is the one place where the parts meet: the scenario gives the floor, the fleet
+and its missions (:mod:`agvtwin.sim.scenario`), the simulation runs behind the vehicle
+adapter (:mod:`agvtwin.adapters.sim`), and the twin (:mod:`agvtwin.twin.runtime`) runs the
+services on it and stores its history. Started on a history that already has events, the run
+continues where the twin left off: the fleet stands where the twin last saw it, with the
+charge it last reported, and the missions not yet delivered are still to do.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from agvtwin.adapters.sim import InjectedFault, SimAdapter
+from agvtwin.floor.model import FloorModel
+from agvtwin.sim.engine import Setup, SimOptions, Simulation
+from agvtwin.sim.scenario import Scenario, resolve
+from agvtwin.twin.events import MissionFinished
+from agvtwin.twin.history import History, HistoryError
+from agvtwin.twin.model import replay
+from agvtwin.twin.runtime import Twin, TwinConfig
+from agvtwin.twin.services import (
+    FaultDetector,
+    Kpis,
+    ProgressMonitor,
+    ReserveCharging,
+    Service,
+)
+
+
+@dataclass
+class App:
+    """A wired-up run: the simulation, its adapter, the twin."""
+
+    scenario: Scenario
+    floor: FloorModel
+    sim: Simulation
+    adapter: SimAdapter
+    twin: Twin
+    options: SimOptions
+
+    def run(self, progress: Callable[[float], None] | None = None) -> None:
+        """Run to the end of the scenario's duration."""
+        self.twin.run(self.options.duration, progress)
+
+
+def build(
+    scenario: Scenario,
+    base: Path,
+    agvs: int | None = None,
+    duration: float | None = None,
+    seed: int | None = None,
+    planner: str | None = None,
+    history: History | None = None,
+    record_every: float | None = None,
+) -> App:
+    """Wire a scenario's run (see the module docstring); ``history`` may hold a run to go on
+    with."""
+    setup, options, floor = resolve(scenario, base, agvs, duration, seed, planner)
+    if record_every is not None:
+        options = replace(options, record_every=record_every)
+    if history is not None and history.count() > 0:
+        setup, options = _resume(history, setup, options)
+    sim = Simulation(setup, options)
+    t = scenario.twin
+    faults = [InjectedFault(f.agv, f.at, f.seconds, f.kind) for f in t.inject]
+    adapter = SimAdapter(sim, t.state_interval, faults)
+    chargers = {s.name: setup.stations[s.name] for s in scenario.stations if s.kind == "charger"}
+    services: list[Service] = [
+        ReserveCharging(t.charging.reserve, t.charging.target, t.charging.max_seconds),
+        ProgressMonitor(t.monitor.after),
+        FaultDetector(t.faults.silent_after, t.faults.stuck_after, t.faults.tolerance),
+        Kpis(),
+    ]
+    config = TwinConfig(t.cycle, t.recalculation, t.forget_after)
+    twin = Twin(floor, adapter, chargers, setup.params, services, setup.sensor, history, config)
+    if history is not None and not twin.resumed:
+        history.set_info(scenario=scenario.name, seed=options.seed, agvs=sim.n)
+    return App(scenario, floor, sim, adapter, twin, options)
+
+
+def _resume(history: History, setup: Setup, options: SimOptions) -> tuple[Setup, SimOptions]:
+    """The setup and options that go on from the twin in ``history``."""
+    snap = replay(history.events())
+    names = [f"agv-{i + 1}" for i in range(len(setup.starts))]
+    if set(snap.agvs) != set(names):
+        raise HistoryError(
+            f"{history.target}: the history is of a fleet of {len(snap.agvs)} AGVs, the "
+            f"scenario has {len(names)}; use a new database or the same scenario"
+        )
+    starts: list[tuple[int, int]] = []
+    headings: list[int] = []
+    charges: list[float] = []
+    for name in names:
+        agv = snap.agvs[name]
+        assert agv.zone is not None
+        starts.append(agv.zone)
+        headings.append(round(-agv.yaw / (math.pi / 2)) % 4)
+        charges.append(agv.charge_wh / setup.params.battery_wh)
+    delivered = _delivered(history)
+    missions = [
+        replace(m, release=max(m.release, snap.t)) for m in setup.missions if m.id not in delivered
+    ]
+    setup = replace(setup, starts=starts, headings=headings, charges=charges, missions=missions)
+    return setup, replace(options, start=snap.t)
+
+
+def _delivered(history: History) -> set[int]:
+    return {e.mission for e in history.events() if isinstance(e, MissionFinished)}

@@ -1,0 +1,290 @@
+"""The running twin: events in, the live model, the latest map, services, history.
+
+Every ``cycle`` seconds the twin lets the fleet run on (:meth:`VehicleAdapter.advance`),
+applies what the vehicles reported, fuses their range scans into the latest map, and, every
+``recalculation`` seconds, regenerates the zone graph from that map; when zones changed it
+closes and opens them in the fleet's second control layer, which replans the AGVs whose paths
+the change cut (the paper ties the interval to the floor's size and the density of people and
+robots). Services run at their own periods. Every event that applied is stored in the history
+and passed to the subscribers (the GUI); one that cannot apply is rejected and counted, and the
+twin goes on as it was.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from agvtwin.errors import ParameterError
+from agvtwin.floor.diff import diff_graphs
+from agvtwin.floor.graph import FloorGraph
+from agvtwin.floor.model import FloorModel
+from agvtwin.physical.model import AgvParams
+from agvtwin.physical.sensor import RangeSensor
+from agvtwin.twin.events import (
+    Event,
+    MapUpdated,
+    PathPlanned,
+    TwinError,
+    Zone,
+    ZoneBlocked,
+    ZoneUnblocked,
+)
+from agvtwin.twin.history import History
+from agvtwin.twin.mapping import LatestMap, first_seen, regenerate
+from agvtwin.twin.model import TwinSnapshot, apply, replay
+from agvtwin.twin.services import Service
+from agvtwin.twin.vehicles import VehicleAdapter
+
+log = logging.getLogger(__name__)
+Subscriber = Callable[[TwinSnapshot, list[Event]], None]
+
+
+@dataclass(frozen=True)
+class TwinConfig:
+    """How the twin runs.
+
+    Attributes:
+        cycle: seconds between twin steps (poll the fleet, fuse scans).
+        recalculation: seconds between regenerations of the graph from the latest map.
+        forget_after: seconds an obstacle stays in the latest map after it was last seen.
+    """
+
+    cycle: float = 0.5
+    recalculation: float = 2.0
+    forget_after: float = 30.0
+
+    def __post_init__(self) -> None:
+        for name in ("cycle", "recalculation", "forget_after"):
+            if not getattr(self, name) > 0:
+                raise ParameterError(f"twin {name} must be > 0 s, got {getattr(self, name)}")
+
+
+class Twin:
+    """The digital twin of one floor and its fleet.
+
+    Args:
+        floor: the floor model the fleet runs on.
+        adapter: the fleet.
+        chargers: charging stations by name.
+        params: the AGVs' parameters.
+        services: the added-value services.
+        sensor: the AGVs' range sensor (None: no map updates from scans).
+        history: where events are stored; a history with events is continued from.
+        config: timing.
+    """
+
+    def __init__(
+        self,
+        floor: FloorModel,
+        adapter: VehicleAdapter,
+        chargers: Mapping[str, Zone],
+        params: AgvParams,
+        services: Iterable[Service] = (),
+        sensor: RangeSensor | None = None,
+        history: History | None = None,
+        config: TwinConfig = TwinConfig(),
+    ) -> None:
+        self.floor, self._adapter, self._chargers, self._params = floor, adapter, chargers, params
+        self.services = list(services)
+        self.sensor, self.history, self.config = sensor, history, config
+        self._snapshot = TwinSnapshot() if history is None else replay(history.events())
+        self.resumed = self._snapshot.events > 0
+        self._graph = floor.graph.blocked(
+            [floor.graph.index(a, b) for a, b in self._snapshot.closed]
+        )
+        self.latest = LatestMap(floor, config.forget_after) if sensor is not None else None
+        self.subscribers: list[Subscriber] = []
+        self.rejected = 0
+        self.latencies: list[float] = []
+        """Seconds from an obstacle first seen to the regenerated graph that closes its zone."""
+        self.replan_latencies: list[float] = []
+        """Seconds from an obstacle first seen to each affected AGV's way round it."""
+        self._awaiting: dict[str, tuple[set[Zone], float]] = {}
+        self.map_updates = 0
+        self._closed: set[Zone] = set()
+        now = adapter.now
+        self._next_recalc = now + config.recalculation
+        self._next_service = [now] * len(self.services)
+        self._apply_closures()
+
+    # what services and the GUI see -----------------------------------------------------------
+
+    @property
+    def snapshot(self) -> TwinSnapshot:
+        """The live model now."""
+        return self._snapshot
+
+    @property
+    def graph(self) -> FloorGraph:
+        """The zone graph of the latest map."""
+        return self._graph
+
+    @property
+    def adapter(self) -> VehicleAdapter:
+        """The fleet."""
+        return self._adapter
+
+    @property
+    def chargers(self) -> Mapping[str, Zone]:
+        """Charging stations by name."""
+        return self._chargers
+
+    @property
+    def params(self) -> AgvParams:
+        """The AGVs' parameters."""
+        return self._params
+
+    def subscribe(self, subscriber: Subscriber) -> None:
+        """Call ``subscriber(snapshot, events)`` after every batch of events."""
+        self.subscribers.append(subscriber)
+
+    # changes ------------------------------------------------------------------------------------
+
+    def record(self, events: Iterable[Event]) -> None:
+        """Apply events in order, store those that applied, tell the subscribers."""
+        done: list[Event] = []
+        snapshot = self._snapshot
+        for event in events:
+            try:
+                snapshot = apply(snapshot, event)
+            except TwinError as exc:
+                self.rejected += 1
+                log.warning("event rejected: %s", exc)
+                continue
+            done.append(event)
+        if not done:
+            return
+        self._snapshot = snapshot
+        for e in done:
+            if isinstance(e, PathPlanned) and e.agv in self._awaiting:
+                zones, seen = self._awaiting[e.agv]
+                if not zones & set(e.path[1:]):  # a way round: replanned
+                    self.replan_latencies.append(e.t - seen)
+                    del self._awaiting[e.agv]
+        if self.history is not None:
+            self.history.append(done)
+        for subscriber in self.subscribers:
+            subscriber(snapshot, done)
+
+    def block(self, zone: Zone) -> None:
+        """An operator closes a zone: the fleet plans round it from now on."""
+        self._check_zone(zone)
+        self.record([ZoneBlocked(self._adapter.now, zone)])
+        self._apply_closures()
+
+    def unblock(self, zone: Zone) -> None:
+        """An operator opens a zone again."""
+        self._check_zone(zone)
+        self.record([ZoneUnblocked(self._adapter.now, zone)])
+        self._apply_closures()
+
+    def _check_zone(self, zone: Zone) -> None:
+        rows, cols = self.floor.graph.shape
+        a, b = zone
+        if not (0 <= a < rows and 0 <= b < cols and self.floor.graph.free[a, b]):
+            raise ParameterError(f"zone {tuple(zone)} is not a free zone of the floor")
+
+    # the clock -----------------------------------------------------------------------------------
+
+    def step(self) -> None:
+        """One twin cycle (see the module docstring)."""
+        adapter = self._adapter
+        adapter.advance(adapter.now + self.config.cycle)
+        self.record(adapter.poll())
+        if self.latest is not None and self.sensor is not None:
+            body = self._params.footprint_radius
+            start = body + 2 * self.floor.grid.resolution
+            for s in adapter.scans():
+                self.latest.fuse(s.t, s.x, s.y, s.yaw, s.ranges, self.sensor, start, body)
+        now = adapter.now
+        if now + 1e-9 >= self._next_recalc:
+            self._regenerate(now)
+            self._next_recalc += self.config.recalculation
+        faulty = self._fault_zones()
+        for k, service in enumerate(self.services):
+            if now + 1e-9 >= self._next_service[k]:
+                service.step(self)
+                self._next_service[k] = now + service.period
+        if self._fault_zones() != faulty:
+            self._apply_closures()
+
+    def run(self, until: float, progress: Callable[[float], None] | None = None) -> None:
+        """Step until the fleet's clock reaches ``until``."""
+        while self._adapter.now < until - 1e-9:
+            self.step()
+            if progress is not None:
+                progress(self._adapter.now)
+
+    def _regenerate(self, now: float) -> None:
+        """The graph from the latest map; when zones changed, close and open them."""
+        if self.latest is None:
+            return
+        new = regenerate(self.latest, now)
+        diff = diff_graphs(self._graph, new)
+        if diff.empty:
+            return
+        base = self.floor.graph
+        changed = tuple(base.zone(int(z)) for z in np.union1d(diff.blocked, diff.unblocked))
+        closed = tuple(base.zone(int(z)) for z in range(base.n_zones) if base.free.flat[z]
+                       and not new.free.flat[z])  # fmt: skip
+        newly = {base.zone(int(z)) for z in diff.blocked.tolist()}
+        seen = min((first_seen(self.latest, z, now) for z in newly), default=now)
+        seen = seen if math.isfinite(seen) else now
+        self.latencies.append(now - seen)
+        # the AGVs whose way crossed a zone closed now: they must get a way round it
+        affected = {a.id for a in self._snapshot.agvs.values() if newly & set(a.path[1:])}
+        self._graph = new
+        # waiting for a way round a zone that is open again: no longer needed
+        self._awaiting = {k: v for k, v in self._awaiting.items() if v[0] & set(closed)}
+        cut = self._apply_closures(set(closed))
+        replanned = tuple(sorted(affected | set(cut)))
+        for name in replanned:
+            self._awaiting[name] = (newly, seen)
+        self.map_updates += 1
+        version = self._snapshot.map_version + 1
+        self.record([MapUpdated(now, version, changed, closed, replanned)])
+        self.record(self._adapter.poll())  # the new ways, planned at once
+
+    def _fault_zones(self) -> set[Zone]:
+        return {
+            a.zone
+            for a in self._snapshot.agvs.values()
+            if a.fault is not None and a.zone is not None
+        }
+
+    def _apply_closures(self, map_closed: set[Zone] | None = None) -> list[str]:
+        """Tell the fleet the zones closed now: by the map, by operators, round faulty AGVs."""
+        if map_closed is None:
+            map_closed = set(self._snapshot.closed) if self.latest is not None else set()
+            if self._graph is not self.floor.graph:
+                base = self.floor.graph
+                map_closed = {
+                    base.zone(int(z)) for z in range(base.n_zones)
+                    if base.free.flat[z] and not self._graph.free.flat[z]
+                }  # fmt: skip
+        closed = map_closed | set(self._snapshot.blocked) | self._fault_zones()
+        if closed == self._closed:
+            return []
+        self._closed = closed
+        return self._adapter.close_zones(closed)
+
+    def summary(self) -> dict[str, object]:
+        """What the twin did: events, map updates, replanning, and each service's figures."""
+        return {
+            "events": self._snapshot.events,
+            "events_rejected": self.rejected,
+            "map_updates": self.map_updates,
+            "replans": len(self.replan_latencies) + len(self._awaiting),
+            "replanned_in_time": sum(x <= self.config.recalculation for x in self.replan_latencies),
+            "not_yet_replanned": sorted(self._awaiting),
+            "max_map_latency_seconds": max(self.latencies, default=0.0),
+            "max_replan_latency_seconds": max(self.replan_latencies, default=0.0),
+            "recalculation_seconds": self.config.recalculation,
+            "resumed": self.resumed,
+            **{s.name: s.summary() for s in self.services},
+        }

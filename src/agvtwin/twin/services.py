@@ -1,0 +1,407 @@
+"""Added-value services on the twin: charging, progress monitor, fault detection, KPIs.
+
+Each is a strategy behind the small :class:`Service` protocol, with one default each (as
+openTCS's ``RechargePositionSupplier``): the twin calls ``step`` every ``period`` seconds with
+a :class:`TwinView`, through which a service reads the live model and acts (records events,
+commands the fleet through the vehicle adapter). The paper's proof of concept is the charging
+planner (section IV.E); the others are what a factory needs next.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from agvtwin.floor.graph import FloorGraph, distances_from
+from agvtwin.physical.model import AgvParams
+from agvtwin.twin.events import (
+    AlarmCleared,
+    AlarmRaised,
+    Event,
+    FaultCleared,
+    FaultRaised,
+    Zone,
+)
+from agvtwin.twin.model import AgvTwin, Status, TwinSnapshot
+from agvtwin.twin.vehicles import VehicleAdapter
+
+
+class TwinView(Protocol):
+    """What a service sees of the twin and may do through it."""
+
+    @property
+    def snapshot(self) -> TwinSnapshot:
+        """The live model now."""
+        ...
+
+    @property
+    def graph(self) -> FloorGraph:
+        """The current zone graph (regenerated from the latest map)."""
+        ...
+
+    @property
+    def adapter(self) -> VehicleAdapter:
+        """The fleet."""
+        ...
+
+    @property
+    def chargers(self) -> Mapping[str, Zone]:
+        """The charging stations by name."""
+        ...
+
+    @property
+    def params(self) -> AgvParams:
+        """The AGVs' parameters (their energy model)."""
+        ...
+
+    def record(self, events: Iterable[Event]) -> None:
+        """Apply, store and publish events."""
+        ...
+
+
+class Service(Protocol):
+    """An added-value service."""
+
+    name: str
+    period: float
+
+    def step(self, twin: TwinView) -> None:
+        """Look at the twin and act."""
+        ...
+
+    def summary(self) -> dict[str, Any]:
+        """What the service did and measured, for the run's report."""
+        ...
+
+
+def trip_wh(params: AgvParams, metres: float, speed: float) -> float:
+    """Energy to drive ``metres`` at a mean ``speed``: per metre plus the idle draw meanwhile."""
+    return metres * params.wh_per_m + metres / speed * params.idle_w / 3600.0
+
+
+@dataclass
+class _Battery:
+    """The charging service's count for one AGV."""
+
+    t: float
+    odometer: float
+    wh: float
+    error: float = 0.0
+
+
+@dataclass
+class ReserveCharging:
+    """The paper's charging planner, made dependable.
+
+    It counts distance and time per AGV and estimates its state of charge from them with the
+    AGVs' energy model (starting from the charge the AGV reported when it first did; the
+    decision uses the lower of the estimate and the latest reported charge). An AGV whose
+    charge nears ``reserve`` of the battery plus the energy to reach the nearest charger and
+    to finish a mission gets no new mission; once it has none, it is sent, through the
+    second control layer, to the nearest free charger, and charges to ``target`` or for at
+    most ``max_seconds``. Chargers are shared: one AGV each; the others queue, lowest charge
+    first.
+
+    Attributes:
+        reserve: share of the battery never to be used.
+        target: share to charge to.
+        max_seconds: longest stay on a charger.
+        mission_m: metres a mission may still take once an AGV is held back.
+        speed: mean speed (m/s) for the time part of the energy estimates.
+    """
+
+    reserve: float = 0.15
+    target: float = 0.6
+    max_seconds: float = 1800.0
+    mission_m: float = 200.0
+    speed: float = 0.5
+    period: float = 2.0
+    name: str = "charging"
+    batteries: dict[str, _Battery] = field(default_factory=dict)
+    held: set[str] = field(default_factory=set)
+    sent: dict[str, str] = field(default_factory=dict)  # AGV -> charger
+    started: set[str] = field(default_factory=set)
+    charges: int = 0
+    waited: list[float] = field(default_factory=list)
+    since: dict[str, float] = field(default_factory=dict)
+    _distances: tuple[int, dict[str, np.ndarray[Any, Any]]] | None = None
+
+    def estimate(self, agv: AgvTwin, params: AgvParams) -> float:
+        """The AGV's estimated charge (Wh), counted on from its last report."""
+        b = self.batteries.get(agv.id)
+        if b is None:
+            b = self.batteries[agv.id] = _Battery(agv.seen, agv.odometer_m, agv.charge_wh)
+            return b.wh
+        dt = agv.seen - b.t
+        used = params.wh_per_m * (agv.odometer_m - b.odometer) + params.idle_w * dt / 3600.0
+        gained = params.charging_w * dt / 3600.0 if agv.charger is not None else 0.0
+        b.wh = min(params.battery_wh, max(0.0, b.wh - used + gained))
+        b.t, b.odometer = agv.seen, agv.odometer_m
+        b.error = max(b.error, abs(b.wh - agv.charge_wh))
+        return b.wh
+
+    def step(self, twin: TwinView) -> None:
+        """Hold back, send and release AGVs (see the class docstring)."""
+        snap, params, now = twin.snapshot, twin.params, twin.snapshot.t
+        to_charger = self._to_charger(twin)
+        needy: list[tuple[float, str]] = []
+        for agv in snap.agvs.values():
+            wh = min(self.estimate(agv, params), agv.charge_wh)
+            if agv.id in self.sent:
+                self._follow(twin, agv)
+                continue
+            if agv.zone is None:
+                continue
+            metres = to_charger(agv.zone)
+            need = self.reserve * params.battery_wh + trip_wh(params, metres, self.speed)
+            need += trip_wh(params, self.mission_m, self.speed)
+            if wh < need:
+                if agv.id not in self.held:
+                    twin.adapter.hold_back(agv.id, True)
+                    self.held.add(agv.id)
+                    self.since[agv.id] = now
+                if agv.mission is None and agv.status is not Status.FAULT:
+                    needy.append((wh, agv.id))
+        taken = set(self.sent.values())
+        for _, name in sorted(needy):
+            free = [c for c in twin.chargers if c not in taken]
+            if not free:
+                break  # the rest wait in line, lowest charge first
+            zone = snap.agvs[name].zone
+            assert zone is not None  # needy AGVs have one
+            charger = min(free, key=lambda c: self._metres(twin, c, zone))
+            twin.adapter.send_to_charger(
+                name, charger, self.target * params.battery_wh, self.max_seconds
+            )
+            self.sent[name] = charger
+            taken.add(charger)
+            self.waited.append(now - self.since.get(name, now))
+
+    def _follow(self, twin: TwinView, agv: AgvTwin) -> None:
+        if agv.charger is not None:
+            if agv.id not in self.started:
+                self.started.add(agv.id)
+                self.charges += 1
+        elif agv.id in self.started:  # charged: back to work
+            self.started.discard(agv.id)
+            del self.sent[agv.id]
+            self.held.discard(agv.id)
+            twin.adapter.hold_back(agv.id, False)
+
+    def _metres(self, twin: TwinView, charger: str, zone: Zone) -> float:
+        rows = self._rows(twin)
+        graph = twin.graph
+        d = float(rows[charger][graph.index(*zone)])
+        return d * graph.geometry.zone_size if math.isfinite(d) else math.inf
+
+    def _to_charger(self, twin: TwinView) -> Any:
+        def nearest(zone: Zone) -> float:
+            best = min((self._metres(twin, c, zone) for c in twin.chargers), default=math.inf)
+            return best if math.isfinite(best) else 0.0
+
+        return nearest
+
+    def _rows(self, twin: TwinView) -> dict[str, np.ndarray[Any, Any]]:
+        version = twin.snapshot.map_version
+        if self._distances is None or self._distances[0] != version:
+            graph = twin.graph
+            rows = {}
+            for name, (a, b) in twin.chargers.items():
+                free = graph.free.copy()
+                free[a, b] = True  # an AGV on it must not hide the way there
+                rows[name] = distances_from(graph.with_free(free), graph.index(a, b))
+            self._distances = (version, rows)
+        return self._distances[1]
+
+    def summary(self) -> dict[str, Any]:
+        """Charges started, AGVs charging or waiting now, waits in line, estimate error."""
+        return {
+            "charges": self.charges,
+            "waiting_for_charger": len(self.held - set(self.sent)),
+            "mean_wait_seconds": float(np.mean(self.waited)) if self.waited else 0.0,
+            "max_estimate_error_wh": max((b.error for b in self.batteries.values()), default=0.0),
+        }
+
+
+@dataclass
+class ProgressMonitor:
+    """Deadlock and livelock monitor: an alarm for any AGV with a mission that has not got
+    nearer its target (fewer zones left on its way) for ``after`` seconds, and a fix: the
+    fleet replans it with the complete planner. Moving without getting nearer (a livelock)
+    counts as no progress, as standing does."""
+
+    after: float = 120.0
+    period: float = 1.0
+    name: str = "monitor"
+    best: dict[str, tuple[Zone | None, int, float]] = field(default_factory=dict)
+    alarms: int = 0
+    resolved: int = 0
+
+    def step(self, twin: TwinView) -> None:
+        """Raise, resolve and clear alarms."""
+        snap = twin.snapshot
+        now = snap.t
+        events: list[Event] = []
+        for agv in snap.agvs.values():
+            target = agv.path[-1] if agv.path else None
+            left = len(agv.path)
+            old = self.best.get(agv.id)
+            if agv.mission is None or old is None or old[0] != target or left < old[1]:
+                self.best[agv.id] = (target, left, now)
+                if agv.alarm is not None:
+                    events.append(AlarmCleared(now, agv.id))
+                    self.resolved += 1
+                continue
+            if now - old[2] > self.after and agv.alarm is None:
+                events.append(AlarmRaised(now, agv.id, f"no progress for {now - old[2]:.0f} s"))
+                self.alarms += 1
+                twin.adapter.resolve(agv.id)
+        twin.record(events)
+
+    def summary(self) -> dict[str, Any]:
+        """Alarms raised and cleared."""
+        return {"alarms": self.alarms, "cleared": self.resolved}
+
+
+def deviation(agv: AgvTwin, graph: FloorGraph) -> float:
+    """Metres the AGV's reported position lies outside the zones it is in and goes to next
+    (the first two of its path; 0 inside them or without a path)."""
+    g = graph.geometry
+    off = math.inf
+    for a, b in agv.path[:2]:
+        cx, cy = (float(v) for v in g.centres(a, b))
+        lx, ly = g.corner.invert(agv.x, agv.y)  # zone-aligned axes
+        zx, zy = g.corner.invert(cx, cy)
+        half = g.zone_size / 2
+        dx = max(abs(float(lx) - float(zx)) - half, 0.0)
+        dy = max(abs(float(ly) - float(zy)) - half, 0.0)
+        off = min(off, math.hypot(dx, dy))
+    return 0.0 if math.isinf(off) else off
+
+
+@dataclass
+class FaultDetector:
+    """Marks an AGV faulty when it is silent (no state for ``silent_after`` seconds), stuck
+    (standing for ``stuck_after`` seconds with a mission while the next zone of its way is
+    free), or off its way by more than ``tolerance`` metres. The twin plans the others round
+    a faulty AGV (its zone is closed). A silent AGV is well again when it reports; a stuck one
+    gets its zone opened after ``retry_after`` seconds to try again; a deviating one when it
+    is back on its way."""
+
+    silent_after: float = 3.0
+    stuck_after: float = 90.0
+    tolerance: float = 0.5
+    retry_after: float = 30.0
+    period: float = 1.0
+    name: str = "faults"
+    still_since: dict[str, tuple[float, float]] = field(default_factory=dict)
+    raised: dict[str, float] = field(default_factory=dict)
+    faults: dict[str, int] = field(default_factory=dict)
+
+    def step(self, twin: TwinView) -> None:
+        """Raise and clear faults."""
+        snap = twin.snapshot
+        now = snap.t
+        held = {a.zone for a in snap.agvs.values() if a.zone is not None}
+        events: list[Event] = []
+        for agv in snap.agvs.values():
+            reason = self._reason(agv, now, twin.graph, held)
+            if agv.fault is None and reason is not None:
+                events.append(FaultRaised(now, agv.id, reason))
+                self.raised[agv.id] = now
+                kind = reason.split(":")[0]
+                self.faults[kind] = self.faults.get(kind, 0) + 1
+            elif agv.fault is not None and self._well(agv, now, reason):
+                events.append(FaultCleared(now, agv.id))
+                self.still_since.pop(agv.id, None)
+        twin.record(events)
+
+    def _reason(self, agv: AgvTwin, now: float, graph: FloorGraph, held: set[Zone]) -> str | None:
+        quiet = now - agv.seen
+        if quiet > self.silent_after:
+            return f"silent: no state for {quiet:.0f} s"
+        off = deviation(agv, graph)
+        if off > self.tolerance:
+            return f"deviation: {off:.2f} m off its way"
+        since = self.still_since.get(agv.id)
+        if since is None or agv.odometer_m > since[1] + 0.01 or agv.mission is None:
+            self.still_since[agv.id] = (now, agv.odometer_m)
+            return None
+        way_open = len(agv.path) > 1 and agv.path[1] not in held
+        if way_open and now - since[0] > self.stuck_after:
+            return f"stuck: standing for {now - since[0]:.0f} s with its way free"
+        return None
+
+    def _well(self, agv: AgvTwin, now: float, reason: str | None) -> bool:
+        fault = agv.fault or ""
+        if fault.startswith("silent"):
+            return now - agv.seen <= self.silent_after
+        if fault.startswith("deviation"):
+            return reason is None or not reason.startswith("deviation")
+        return now - self.raised.get(agv.id, now) >= self.retry_after  # stuck: try again
+
+    def summary(self) -> dict[str, Any]:
+        """Faults raised, by kind."""
+        return {"faults": dict(self.faults)}
+
+
+@dataclass
+class Kpis:
+    """Key figures: throughput, mission times, utilisation per AGV, congestion per zone.
+
+    Sampled every ``period`` seconds from the live model: an AGV is utilised while it has a
+    mission or charges; a zone is congested while an AGV with a mission stands in it."""
+
+    period: float = 1.0
+    name: str = "kpis"
+    started: dict[tuple[str, int], float] = field(default_factory=dict)
+    durations: list[float] = field(default_factory=list)
+    delivered: dict[str, int] = field(default_factory=dict)
+    busy: dict[str, float] = field(default_factory=dict)
+    seen: dict[str, float] = field(default_factory=dict)
+    waiting: dict[Zone, float] = field(default_factory=dict)
+    first: float | None = None
+    last: float = 0.0
+
+    def step(self, twin: TwinView) -> None:
+        """Take one sample."""
+        snap = twin.snapshot
+        now = snap.t
+        dt = 0.0 if self.first is None else now - self.last
+        if self.first is None:
+            self.first = now
+        self.last = now
+        for agv in snap.agvs.values():
+            if agv.mission is not None and (agv.id, agv.mission) not in self.started:
+                self.started[(agv.id, agv.mission)] = now
+            if agv.delivered > self.delivered.get(agv.id, 0):
+                for key in [k for k in self.started if k[0] == agv.id and k[1] != agv.mission]:
+                    self.durations.append(now - self.started.pop(key))
+                self.delivered[agv.id] = agv.delivered
+            self.seen[agv.id] = self.seen.get(agv.id, 0.0) + dt
+            if agv.status in (Status.BUSY, Status.CHARGING):
+                self.busy[agv.id] = self.busy.get(agv.id, 0.0) + dt
+            if agv.mission is not None and agv.speed < 0.01 and agv.zone is not None:
+                self.waiting[agv.zone] = self.waiting.get(agv.zone, 0.0) + dt
+
+    def summary(self) -> dict[str, Any]:
+        """The figures (utilisation as shares; the ten most congested zones)."""
+        hours = max(self.last - (self.first or 0.0), 1e-9) / 3600.0
+        top = sorted(self.waiting.items(), key=lambda kv: -kv[1])[:10]
+        return {
+            "throughput_per_hour": sum(self.delivered.values()) / hours,
+            "mean_mission_seconds": float(np.mean(self.durations)) if self.durations else None,
+            "utilisation": {
+                k: round(self.busy.get(k, 0.0) / v, 3) for k, v in self.seen.items() if v > 0
+            },
+            "congested_zones": [{"zone": list(z), "waiting_seconds": round(s, 1)} for z, s in top],
+        }
+
+
+def default_services() -> list[Service]:
+    """One of each: charging, progress monitor, fault detection, KPIs."""
+    return [ReserveCharging(), ProgressMonitor(), FaultDetector(), Kpis()]

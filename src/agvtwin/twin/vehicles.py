@@ -1,0 +1,58 @@
+"""The one boundary between the twin and the vehicles: :class:`VehicleAdapter`.
+
+Like openTCS's ``VehicleCommAdapter``, one protocol stands for any way of reaching AGVs: the
+in-process simulator (:mod:`agvtwin.adapters.sim`) now, VDA 5050 over MQTT later. The twin
+reads the vehicles only through it (their state as twin events, their range scans) and acts on
+them only through it (the second control layer's commands). The twin owns this protocol and
+the adapters implement it, so that dependencies point one way (``twin`` < ``adapters``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Protocol
+
+from agvtwin.physical.sensor import RangeScan
+from agvtwin.twin.events import Event, Zone
+
+
+class VehicleAdapter(Protocol):
+    """How the twin reaches a fleet."""
+
+    @property
+    def names(self) -> Sequence[str]:
+        """The AGVs' names, in a fixed order (index ``i`` is AGV ``names[i]``)."""
+        ...
+
+    @property
+    def now(self) -> float:
+        """The fleet's clock, seconds."""
+        ...
+
+    def advance(self, until: float) -> None:
+        """Let the fleet run until time ``until`` (a real fleet: wait)."""
+        ...
+
+    def poll(self) -> list[Event]:
+        """What the vehicles reported since the last poll, as twin events in time order."""
+        ...
+
+    def scans(self) -> list[RangeScan]:
+        """Range scans taken since the last call."""
+        ...
+
+    def close_zones(self, zones: set[Zone]) -> list[str]:
+        """Close exactly these zones to AGVs (open the others); returns the AGVs replanned."""
+        ...
+
+    def send_to_charger(self, agv: str, charger: str, until_wh: float, seconds: float) -> None:
+        """Send an AGV without a mission to charge."""
+        ...
+
+    def hold_back(self, agv: str, held: bool) -> None:
+        """Give an AGV no new missions (or let it have them again)."""
+        ...
+
+    def resolve(self, agv: str) -> None:
+        """Replan an AGV that makes no progress with the complete planner."""
+        ...

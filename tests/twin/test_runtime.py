@@ -1,0 +1,149 @@
+"""The running twin on a small floor: scans close the zone under a pallet and the fleet goes
+round it, operators block zones, faults are planned around, batteries are charged, and the
+history is the twin."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from agvtwin.app import App, build
+from agvtwin.errors import ParameterError
+from agvtwin.sim.scenario import load_scenario
+from agvtwin.twin.events import (
+    ChargingStarted,
+    ChargingStopped,
+    Event,
+    FaultCleared,
+    FaultRaised,
+    MapUpdated,
+    MissionAssigned,
+    StateReported,
+)
+from agvtwin.twin.history import History
+from agvtwin.twin.model import TwinSnapshot, replay
+from tests.conftest import write_ros_map, zones_image
+
+# Two corridors joined at both ends: from a to b the top one is 7 zones, the bottom one 11.
+LAYOUT = ["........", ".######.", "........"]
+
+
+def _scenario(tmp: Path, **extra: object) -> Path:
+    write_ros_map(tmp, zones_image(LAYOUT, px=10), resolution=0.1)
+    spec = {
+        "name": "loop",
+        "floor": {"map": "map.yaml", "zone_size": 1.0},
+        "stations": [{"name": "a", "zone": [0, 0]}, {"name": "b", "zone": [0, 7]},
+                     {"name": "c", "kind": "charger", "zone": [2, 3]}],
+        "fleet": {"count": 2, "starts": [[2, 0], [2, 7]]},
+        "missions": {"per_hour": {"a": {"b": 40}, "b": {"a": 40}}, "dwell": 2},
+        "duration": 240,
+        "twin": {"recalculation": 2.0, "sensor": {"range": 6.0, "rays": 121}},
+        **extra,
+    }  # fmt: skip
+    path = tmp / "loop.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    return path
+
+
+def _app(path: Path, history: History | None = None, duration: float | None = None) -> App:
+    return build(load_scenario(path), path.parent, duration=duration, history=history)
+
+
+def _events(app: App) -> list[Event]:
+    seen: list[Event] = []
+    app.twin.subscribe(lambda _s, events: seen.extend(events))
+    return seen
+
+
+def test_a_pallet_the_agvs_see_closes_its_zone_and_every_agv_goes_round_it(tmp_path) -> None:
+    pallet = {"pallets": [{"zone": [0, 4], "appear": 10, "remove": 150}]}
+    app = _app(_scenario(tmp_path, obstacles=pallet))
+    events = _events(app)
+    app.run()
+    updates = [e for e in events if isinstance(e, MapUpdated)]
+    closing = [e for e in updates if (0, 4) in e.closed]
+    assert closing and closing[0].t >= 10.0
+    closed_from = closing[0].t
+    reopened = [e.t for e in updates if e.t > closed_from and (0, 4) not in e.closed]
+    assert reopened and reopened[0] >= 150.0  # the pallet was seen until it was taken away
+    entered = [e for e in events if isinstance(e, StateReported) and e.zone == (0, 4)
+               and closed_from <= e.t < reopened[0]]  # fmt: skip
+    assert entered == []
+    twin = app.twin.summary()
+    assert twin["replans"] >= 1 and twin["not_yet_replanned"] == []
+    assert twin["replanned_in_time"] == twin["replans"]
+    assert twin["max_replan_latency_seconds"] <= 2.0
+    m = app.sim.metrics
+    assert m.collisions == 0 and m.obstacle_contacts == 0 and m.missions_completed >= 4
+
+
+def test_an_operator_block_closes_a_zone_for_the_fleet_until_it_is_unblocked(tmp_path) -> None:
+    app = _app(_scenario(tmp_path), duration=120.0)
+    events = _events(app)
+    app.twin.run(5.0)
+    app.twin.block((0, 4))
+    assert app.twin.snapshot.blocked == {(0, 4)}
+    v = app.sim.lattice.vertex_of_zone[0 * app.sim.cols + 4]
+    assert app.sim.blocked[v]
+    app.twin.run(100.0)
+    inside = [e for e in events if isinstance(e, StateReported) and e.zone == (0, 4)]
+    assert inside == [] and app.sim.metrics.missions_completed >= 1  # a single lane now
+    app.twin.unblock((0, 4))
+    assert not app.sim.blocked[v] and app.twin.snapshot.blocked == frozenset()
+    with pytest.raises(ParameterError, match="not a free zone"):
+        app.twin.block((1, 3))
+
+
+def test_a_bad_event_is_rejected_and_the_twin_goes_on_as_it_was(tmp_path) -> None:
+    app = _app(_scenario(tmp_path), duration=10.0)
+    app.twin.run(5.0)
+    before = app.twin.snapshot
+    app.twin.record([MissionAssigned(6.0, "no-such-agv", 1)])
+    assert app.twin.snapshot == before and app.twin.rejected == 1
+    app.twin.run(10.0)
+    assert app.twin.snapshot.t >= 9.5
+
+
+def test_a_silent_agv_is_marked_faulty_planned_around_and_well_again(tmp_path) -> None:
+    inject = {"inject": [{"agv": 0, "at": 20, "seconds": 15, "kind": "silent"}]}
+    path = _scenario(tmp_path, twin={"sensor": None, **inject})
+    app = _app(path, duration=60.0)
+    events = _events(app)
+    closed_while_silent: list[bool] = []
+    app.twin.subscribe(lambda s, _e: closed_while_silent.append(
+        s.agvs["agv-1"].fault is not None and bool(app.sim.blocked.any())))  # fmt: skip
+    app.run()
+    raised = [e for e in events if isinstance(e, FaultRaised)]
+    assert [e.agv for e in raised] == ["agv-1"] and "silent" in raised[0].reason
+    assert 23.0 <= raised[0].t <= 25.0
+    cleared = [e for e in events if isinstance(e, FaultCleared)]
+    assert cleared and 35.0 <= cleared[0].t <= 37.0
+    assert any(closed_while_silent)  # its zone was closed to the others meanwhile
+
+
+def test_a_low_battery_agv_charges_and_none_runs_low(tmp_path) -> None:
+    extra = {"twin": {"sensor": None, "charging": {"reserve": 0.15, "target": 0.2}}}
+    path = _scenario(tmp_path, **extra)
+    spec = yaml.safe_load(path.read_text())
+    spec["fleet"]["charge"] = [0.155, 0.9]
+    path.write_text(yaml.safe_dump(spec))
+    app = _app(path, duration=600.0)
+    events = _events(app)
+    app.run()
+    started = [e for e in events if isinstance(e, ChargingStarted)]
+    stopped = [e for e in events if isinstance(e, ChargingStopped)]
+    assert [(e.agv, e.charger) for e in started] == [("agv-1", "c")]
+    assert stopped and stopped[0].t > started[0].t
+    assert app.sim.metrics.min_soc > 0.14
+    assert app.twin.summary()["charging"]["charges"] == 1
+
+
+def test_the_history_replays_to_the_twin_itself(tmp_path) -> None:
+    history = History(str(tmp_path / "twin.db"))
+    app = _app(_scenario(tmp_path), history=history, duration=60.0)
+    app.run()
+    rebuilt: TwinSnapshot = replay(history.events())
+    assert rebuilt == app.twin.snapshot and rebuilt.events == history.count()

@@ -1,0 +1,188 @@
+"""The twin's services, each on a hand-made twin: charging, progress monitor, faults, KPIs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from types import MappingProxyType
+
+import pytest
+
+from agvtwin.physical.model import AgvParams
+from agvtwin.twin.events import AlarmRaised, Event, FaultRaised
+from agvtwin.twin.model import AgvTwin, TwinSnapshot, apply
+from agvtwin.twin.services import (
+    FaultDetector,
+    Kpis,
+    ProgressMonitor,
+    ReserveCharging,
+    deviation,
+)
+from tests.planning.conftest import floor
+
+P = AgvParams()
+GRAPH = floor(["..........", "..........", ".........."])  # 10 m x 3 m, 1 m zones
+
+
+@dataclass
+class FakeFleet:
+    """A vehicle adapter that only writes down what it was told."""
+
+    held: dict[str, bool] = field(default_factory=dict)
+    sent: list[tuple[str, str]] = field(default_factory=list)
+    resolved: list[str] = field(default_factory=list)
+
+    def hold_back(self, agv: str, held: bool) -> None:
+        self.held[agv] = held
+
+    def send_to_charger(self, agv: str, charger: str, until_wh: float, seconds: float) -> None:
+        self.sent.append((agv, charger))
+
+    def resolve(self, agv: str) -> None:
+        self.resolved.append(agv)
+
+
+@dataclass
+class FakeTwin:
+    snapshot: TwinSnapshot
+    adapter: FakeFleet = field(default_factory=FakeFleet)
+    graph: object = GRAPH
+    chargers: dict = field(default_factory=lambda: {"c-near": (0, 1), "c-far": (0, 9)})
+    params: AgvParams = P
+    recorded: list[Event] = field(default_factory=list)
+
+    def record(self, events) -> None:
+        for e in events:
+            self.snapshot = apply(self.snapshot, e)
+            self.recorded.append(e)
+
+
+def _twin(t: float, *agvs: AgvTwin) -> FakeTwin:
+    return FakeTwin(TwinSnapshot(t=t, agvs=MappingProxyType({a.id: a for a in agvs})))
+
+
+def _agv(name: str, wh: float, zone=(1, 1), **kw) -> AgvTwin:
+    a, b = zone
+    return AgvTwin(name, x=b + 0.5, y=-(a + 0.5), zone=zone, charge_wh=wh, seen=kw.pop("seen", 0.0),
+                   **kw)  # fmt: skip
+
+
+def test_charging_holds_back_a_low_agv_and_sends_it_to_the_nearest_free_charger() -> None:
+    low = 0.15 * P.battery_wh + 5.0
+    twin = _twin(0.0, _agv("a", low, mission=4), _agv("b", 900.0))
+    service = ReserveCharging()
+    service.step(twin)
+    assert twin.adapter.held == {"a": True} and twin.adapter.sent == []  # first its mission
+    twin.snapshot = replace(twin.snapshot, agvs=MappingProxyType(
+        {"a": _agv("a", low), "b": _agv("b", 900.0)}))  # fmt: skip
+    service.step(twin)
+    assert twin.adapter.sent == [("a", "c-near")]
+
+
+def test_chargers_take_one_agv_each_and_the_lowest_charge_goes_first() -> None:
+    agvs = [_agv(n, wh) for n, wh in (("a", 150.0), ("b", 120.0), ("c", 140.0))]
+    twin = _twin(0.0, *agvs)
+    service = ReserveCharging()
+    service.step(twin)
+    assert twin.adapter.sent == [("b", "c-near"), ("c", "c-far")]  # "a" waits in line
+    assert service.summary()["waiting_for_charger"] == 1
+
+
+def test_the_charge_estimate_counts_distance_and_time() -> None:
+    service = ReserveCharging()
+    agv = _agv("a", 500.0)
+    assert service.estimate(agv, P) == 500.0
+    later = replace(agv, seen=3600.0, odometer_m=1000.0)
+    expected = 500.0 - P.idle_w - P.wh_per_m * 1000.0
+    assert service.estimate(later, P) == pytest.approx(expected)
+
+
+def test_an_agv_is_released_to_work_once_charged() -> None:
+    twin = _twin(0.0, _agv("a", 100.0))
+    service = ReserveCharging()
+    service.step(twin)
+    twin.snapshot = replace(twin.snapshot, agvs=MappingProxyType(
+        {"a": _agv("a", 200.0, charger="c-near")}))  # fmt: skip
+    service.step(twin)
+    twin.snapshot = replace(twin.snapshot, agvs=MappingProxyType({"a": _agv("a", 300.0)}))
+    service.step(twin)
+    assert twin.adapter.held["a"] is False and service.charges == 1
+
+
+def test_no_progress_raises_an_alarm_and_asks_for_the_complete_planner() -> None:
+    path = ((1, 1), (1, 2), (1, 3))
+    monitor = ProgressMonitor(after=60.0)
+    twin = _twin(0.0, _agv("a", 900.0, mission=1, path=path))
+    monitor.step(twin)
+    twin.snapshot = replace(twin.snapshot, t=61.0)
+    monitor.step(twin)
+    assert [type(e) for e in twin.recorded] == [AlarmRaised] and twin.adapter.resolved == ["a"]
+    nearer = _agv("a", 900.0, mission=1, path=path[1:], alarm="no progress")
+    twin.snapshot = replace(twin.snapshot, t=62.0, agvs=MappingProxyType({"a": nearer}))
+    monitor.step(twin)
+    assert twin.snapshot.agvs["a"].alarm is None and monitor.summary()["cleared"] == 1
+
+
+def test_moving_without_getting_nearer_is_no_progress_either() -> None:
+    monitor = ProgressMonitor(after=30.0)
+    there, back = ((1, 1), (1, 2), (1, 3)), ((1, 2), (1, 1), (1, 2), (1, 3))
+    twin = _twin(0.0, _agv("a", 900.0, mission=1, path=there))
+    for t in range(0, 40, 2):  # shuttles: odometer up, never fewer zones left
+        path = there if t % 4 == 0 else back
+        alarm = twin.snapshot.agvs["a"].alarm
+        moved = _agv("a", 900.0, mission=1, path=path, odometer_m=float(t), alarm=alarm)
+        twin.snapshot = replace(twin.snapshot, t=float(t), agvs=MappingProxyType({"a": moved}))
+        monitor.step(twin)
+    assert monitor.alarms == 1
+
+
+def test_a_silent_agv_is_marked_faulty_and_well_again_when_it_reports() -> None:
+    detector = FaultDetector(silent_after=3.0)
+    twin = _twin(10.0, _agv("a", 900.0, seen=5.0))
+    detector.step(twin)
+    assert isinstance(twin.recorded[0], FaultRaised) and "silent" in twin.recorded[0].reason
+    back = replace(twin.snapshot.agvs["a"], seen=11.0)
+    twin.snapshot = replace(twin.snapshot, t=11.0, agvs=MappingProxyType({"a": back}))
+    detector.step(twin)
+    assert twin.snapshot.agvs["a"].fault is None
+
+
+def test_an_agv_standing_with_its_way_free_is_stuck_but_not_one_waiting_behind_another() -> None:
+    detector = FaultDetector(stuck_after=60.0)
+    path = ((1, 1), (1, 2))
+    alone = _twin(0.0, _agv("a", 900.0, mission=1, path=path))
+    queued = _twin(0.0, _agv("a", 900.0, mission=1, path=path), _agv("b", 900.0, zone=(1, 2)))
+    for twin in (alone, queued):
+        for t in (0.0, 30.0, 61.0):
+            agvs = {k: replace(v, seen=t) for k, v in twin.snapshot.agvs.items()}
+            twin.snapshot = replace(twin.snapshot, t=t, agvs=MappingProxyType(agvs))
+            detector.step(twin)
+    assert alone.snapshot.agvs["a"].fault is not None
+    assert alone.snapshot.agvs["a"].fault.startswith("stuck")
+    assert queued.snapshot.agvs["a"].fault is None
+
+
+def test_deviation_is_the_distance_outside_the_zones_of_its_way() -> None:
+    on_way = _agv("a", 900.0, path=((1, 1), (1, 2)))
+    assert deviation(on_way, GRAPH) == 0.0
+    off = replace(on_way, y=on_way.y + 1.2)  # 1.2 m north of the zone centre: 0.7 m outside
+    assert deviation(off, GRAPH) == pytest.approx(0.7)
+    detector = FaultDetector(tolerance=0.5)
+    twin = _twin(0.0, off)
+    detector.step(twin)
+    assert twin.snapshot.agvs["a"].fault.startswith("deviation")
+
+
+def test_kpis_count_missions_utilisation_and_congestion() -> None:
+    kpis = Kpis()
+    twin = _twin(0.0, _agv("a", 900.0, mission=1), _agv("b", 900.0))
+    kpis.step(twin)
+    for t in range(1, 11):
+        a = _agv("a", 900.0, mission=1) if t < 10 else _agv("a", 900.0, delivered=1)
+        twin.snapshot = replace(twin.snapshot, t=float(t), agvs=MappingProxyType(
+            {"a": a, "b": _agv("b", 900.0)}))  # fmt: skip
+        kpis.step(twin)
+    s = kpis.summary()
+    assert s["mean_mission_seconds"] == 10.0
+    assert s["utilisation"] == {"a": 0.9, "b": 0.0}
+    assert s["congested_zones"][0] == {"zone": [1, 1], "waiting_seconds": 9.0}
+    assert s["throughput_per_hour"] == pytest.approx(360.0)
