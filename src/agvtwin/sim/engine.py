@@ -102,9 +102,11 @@ DRIVE = 100
 DETOUR_SPEED = 0.3
 """m/s of that drive."""
 TURNS = (Kind.LEFT, Kind.RIGHT)
-TURN_SLACK = 0.03
-"""m/s over a turn's speed limit at which an AGV still takes the turn (else it stops at the
-zone centre and spins)."""
+TURN_SLACK = 0.02
+"""m/s over :attr:`Simulation.turn_entry` at which an AGV still begins a turn (else it stops
+at the zone centre and spins). A turn that comes into a route late must not be taken too
+fast; an AGV that comes to its route's end passes its last border no faster than a turn may
+begin, so that a turn added late costs no stop."""
 
 
 @dataclass(frozen=True)
@@ -251,9 +253,12 @@ class Simulation:
                 "turn on the spot (can_spin: true)"
             )
         turn = primitive(transition(Place.W, 0, 3)[0][0], (0.0, 0.0), self.size)
-        self.turn_limit = speed_limit(
-            turn, params.max_speed, params.lateral_acceleration, params.turn_rate
+        radius = 1.0 / abs(turn.curvature)
+        self.turn_entry = min(
+            math.sqrt(params.lateral_acceleration * radius), params.turn_rate * radius
         )
+        """The fastest an AGV may begin a 90-degree turn: the physical limits, without the
+        headroom the turn's own profile keeps (it slows down to that within the turn)."""
         self.reach = params.footprint_radius + TRACKING
         """How far an AGV reaches from its path: its footprint plus the tracking error."""
         n = len(setup.starts)
@@ -842,7 +847,7 @@ class Simulation:
         all have one limit)."""
         a = BRAKING * self.params.acceleration
         v = float(self.state.v[i])
-        return v * v - 2 * a * max(ahead, 0.0) <= (self.turn_limit + TURN_SLACK) ** 2
+        return v * v - 2 * a * max(ahead, 0.0) <= (self.turn_entry + TURN_SLACK) ** 2
 
     def _limit(self, p: Primitive) -> float:
         a = self.params
@@ -895,6 +900,8 @@ class Simulation:
                 break
             self.cap_start[i, k] = offset
             self.cap_limit[i, k] = self._limit(p)
+            if m.kind == Kind.STOP:  # the route may yet go on with a turn from here
+                self.cap_limit[i, k] = min(self.cap_limit[i, k], self.turn_entry)
             k += 1
             if m.kind == Kind.STOP or (m.kind in TURNS and not self._holds(i, exit_to)):
                 stop = offset + self.size / 2  # it will stop at the centre (see _expand)
