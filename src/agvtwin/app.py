@@ -22,7 +22,7 @@ from agvtwin.sim.scenario import Scenario, resolve
 from agvtwin.twin.events import MissionFinished
 from agvtwin.twin.history import History, HistoryError
 from agvtwin.twin.model import replay
-from agvtwin.twin.runtime import Twin, TwinConfig
+from agvtwin.twin.runtime import Twin, TwinConfig, recalculation_interval
 from agvtwin.twin.services import (
     FaultDetector,
     Kpis,
@@ -76,7 +76,13 @@ def build(
         FaultDetector(t.faults.silent_after, t.faults.stuck_after, t.faults.tolerance),
         Kpis(),
     ]
-    config = TwinConfig(t.cycle, t.recalculation, t.forget_after)
+    interval = t.recalculation
+    if interval == "auto":
+        free_m2 = floor.graph.n_free * floor.graph.geometry.zone_size**2
+        walkers = len(scenario.obstacles.walkers)
+        interval = recalculation_interval(free_m2, sim.n, walkers, setup.params.max_speed)
+        interval = max(interval, t.cycle)  # the twin cannot regenerate more often than it steps
+    config = TwinConfig(t.cycle, float(interval), t.forget_after)
     twin = Twin(floor, adapter, chargers, setup.params, services, setup.sensor, history, config)
     if history is not None and not twin.resumed:
         history.set_info(scenario=scenario.name, seed=options.seed, agvs=sim.n)

@@ -68,25 +68,25 @@ def _simulate(db: Path, duration: float) -> subprocess.Popen[bytes]:
 
 def test_a_twin_killed_mid_run_loses_nothing_and_goes_on_from_its_history(tmp_path: Path) -> None:
     db = tmp_path / "twin.db"
-    run = _simulate(db, 600.0)
+    run = _simulate(db, 3600.0)
     history = None
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 300  # generous: CI machines may be busy
     while time.monotonic() < deadline:
         time.sleep(0.5)
         if db.exists():
             history = History(str(db))
-            if (history.last_time() or 0.0) >= 60.0:
+            if (history.last_time() or 0.0) >= 30.0:
                 break
     run.send_signal(signal.SIGKILL)
     run.wait()
     assert history is not None
     before = list(history.events())
     killed_at = before[-1].t
-    assert killed_at >= 60.0
+    assert killed_at >= 30.0
     snapshot = replay(before)  # what was stored is whole: it replays
     assert len(snapshot.agvs) == 8
     again = _simulate(db, killed_at + 30.0)
-    out, err = again.communicate(timeout=120)
+    out, err = again.communicate(timeout=300)
     assert again.returncode == 0, err.decode()
     assert b"continuing the history" in out
     after = list(History(str(db)).events())

@@ -24,6 +24,7 @@ from agvtwin.twin.events import (
 )
 from agvtwin.twin.history import History
 from agvtwin.twin.model import TwinSnapshot, replay
+from agvtwin.twin.runtime import recalculation_interval
 from tests.conftest import write_ros_map, zones_image
 
 # Two corridors joined at both ends: from a to b the top one is 7 zones, the bottom one 11.
@@ -147,3 +148,33 @@ def test_the_history_replays_to_the_twin_itself(tmp_path) -> None:
     app.run()
     rebuilt: TwinSnapshot = replay(history.events())
     assert rebuilt == app.twin.snapshot and rebuilt.events == history.count()
+
+
+def test_the_recalculation_interval_shrinks_with_more_agvs_and_people_on_a_floor() -> None:
+    quiet = recalculation_interval(800.0, 4, 0, 1.5)
+    busy = recalculation_interval(800.0, 16, 0, 1.5)
+    people = recalculation_interval(800.0, 16, 4, 1.5)
+    assert 0.5 <= people < busy < quiet <= 10.0
+    assert recalculation_interval(1e6, 1, 0, 1.5) == 10.0
+    with pytest.raises(ParameterError):
+        recalculation_interval(0.0, 1, 0, 1.5)
+
+
+def test_an_auto_interval_comes_from_the_floor_and_the_fleet(tmp_path) -> None:
+    app = _app(_scenario(tmp_path, twin={"recalculation": "auto", "sensor": None}), duration=1.0)
+    expected = recalculation_interval(float(app.floor.graph.n_free), 2, 0, 1.5)  # 1 m zones
+    assert app.floor.graph.n_free == 18
+    assert app.twin.config.recalculation == pytest.approx(max(expected, 0.5))
+
+
+def test_a_stalled_agv_with_its_way_released_is_found_stuck_and_tried_again(tmp_path) -> None:
+    extra = {"sensor": None, "faults": {"stuck_after": 15},
+             "inject": [{"agv": 0, "at": 5, "seconds": 60, "kind": "stall"}]}  # fmt: skip
+    app = _app(_scenario(tmp_path, twin=extra), duration=120.0)
+    events = _events(app)
+    app.run()
+    raised = [e for e in events if isinstance(e, FaultRaised)]
+    assert raised and raised[0].agv == "agv-1" and raised[0].reason.startswith("stuck")
+    assert 20.0 <= raised[0].t <= 40.0
+    assert any(isinstance(e, FaultCleared) for e in events)
+    assert app.sim.state.odometer[0] > 1.0  # it drove on once the stall was over

@@ -146,11 +146,11 @@ def test_a_silent_agv_is_marked_faulty_and_well_again_when_it_reports() -> None:
     assert twin.snapshot.agvs["a"].fault is None
 
 
-def test_an_agv_standing_with_its_way_free_is_stuck_but_not_one_waiting_behind_another() -> None:
+def test_an_agv_standing_with_its_way_released_is_stuck_but_not_one_waiting_for_it() -> None:
     detector = FaultDetector(stuck_after=60.0)
     path = ((1, 1), (1, 2))
-    alone = _twin(0.0, _agv("a", 900.0, mission=1, path=path))
-    queued = _twin(0.0, _agv("a", 900.0, mission=1, path=path), _agv("b", 900.0, zone=(1, 2)))
+    alone = _twin(0.0, _agv("a", 900.0, mission=1, path=path, released=1))
+    queued = _twin(0.0, _agv("a", 900.0, mission=1, path=path, released=0))
     for twin in (alone, queued):
         for t in (0.0, 30.0, 61.0):
             agvs = {k: replace(v, seen=t) for k, v in twin.snapshot.agvs.items()}

@@ -178,7 +178,7 @@ class SimAdapter:
             a, b = divmod(int(sim.lattice.zone_of_vertex[sim.zone[i]]), cols)
             report = StateReported(
                 t, name, float(x[i]), float(y[i]), float(yaw[i]), float(s.v[i]),
-                float(s.charge_wh[i]), float(s.odometer[i]), (a, b),
+                float(s.charge_wh[i]), float(s.odometer[i]), (a, b), sim.released(i),
             )  # fmt: skip
             self._outbox.append(report)
         self._path_reports(t)

@@ -725,6 +725,16 @@ class Simulation:
             way.append(v)
         return way
 
+    def released(self, i: int) -> int:
+        """How many zones of AGV i's way ahead it holds (may drive into now)."""
+        way = self.path_of(i)[1:]
+        count = 0
+        for v in way:
+            if not self._holds(i, v):
+                break
+            count += 1
+        return count
+
     def unstick(self, i: int) -> None:
         """Have the next plan step start an escape (a complete plan, LaCAM, in a region) for
         AGV i, as if it had been stuck for long (EPIBT only; the paper's planner has none)."""

@@ -189,10 +189,12 @@ class InjectSpec(_Strict):
 
 
 class TwinSpec(_Strict):
-    """The digital twin: timing, the AGVs' sensors and the services."""
+    """The digital twin: timing (``recalculation``: seconds between regenerations of the
+    graph, or ``auto`` from the floor's size and how many AGVs and people move on it), the
+    AGVs' sensors, the services, and faults to inject into simulated AGVs."""
 
     cycle: Annotated[float, Field(gt=0)] = 0.5
-    recalculation: Annotated[float, Field(gt=0)] = 2.0
+    recalculation: Annotated[float, Field(gt=0)] | Literal["auto"] = "auto"
     forget_after: Annotated[float, Field(gt=0)] = 30.0
     state_interval: Annotated[float, Field(gt=0)] = 1.0
     sensor: SensorSpec | None = SensorSpec()

@@ -26,7 +26,9 @@ class TwinError(AgvtwinError):
 
 @dataclass(frozen=True)
 class StateReported:
-    """A vehicle reported its state (the first report of an unknown AGV adds it)."""
+    """A vehicle reported its state (the first report of an unknown AGV adds it);
+    ``released`` is how many zones of its way ahead it may drive into now (VDA 5050's
+    released base nodes)."""
 
     t: float
     agv: str
@@ -37,6 +39,7 @@ class StateReported:
     charge_wh: float
     odometer_m: float
     zone: Zone | None = None
+    released: int = 0
 
 
 @dataclass(frozen=True)

@@ -50,7 +50,7 @@ class AgvTwin:
     Attributes:
         id: the AGV's name.
         x, y, yaw: its pose (world frame), ``speed`` m/s.
-        zone: the zone it is in, if known.
+        zone: the zone it is in, if known; ``released`` how many zones ahead it may enter.
         charge_wh: energy in its battery; ``odometer_m`` distance covered so far.
         operating_s: time it has been reporting since it first did.
         mission: the mission it carries, if any; ``path`` its planned zone path.
@@ -67,6 +67,7 @@ class AgvTwin:
     yaw: float = 0.0
     speed: float = 0.0
     zone: Zone | None = None
+    released: int = 0
     charge_wh: float = 0.0
     odometer_m: float = 0.0
     operating_s: float = 0.0
@@ -137,7 +138,7 @@ def apply(snapshot: TwinSnapshot, event: Event) -> TwinSnapshot:
         base = old if old is not None else AgvTwin(event.agv, since=event.t)
         reported = replace(
             base, x=event.x, y=event.y, yaw=event.yaw, speed=event.speed, zone=event.zone,
-            charge_wh=event.charge_wh, odometer_m=event.odometer_m,
+            charge_wh=event.charge_wh, odometer_m=event.odometer_m, released=event.released,
             operating_s=event.t - base.since, seen=event.t, connected=True,
         )  # fmt: skip
         return _with(nxt, reported)

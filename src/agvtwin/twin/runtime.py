@@ -64,6 +64,23 @@ class TwinConfig:
                 raise ParameterError(f"twin {name} must be > 0 s, got {getattr(self, name)}")
 
 
+def recalculation_interval(
+    free_m2: float, agvs: int, people: int, agv_speed: float, walking_speed: float = 1.0
+) -> float:
+    """A recalculation interval from the floor's size and the density of robots and people
+    (the paper, section IV.C, ties the interval to these): half the time an AGV and a person
+    walking towards each other take to close the mean spacing between moving things,
+    ``sqrt(free area / (AGVs + people))``, within 0.5 to 10 s (the closing speed is that of
+    two AGVs when there are several, else of an AGV and a person).
+    """
+    if free_m2 <= 0 or agvs + people <= 0:
+        raise ParameterError("a recalculation interval needs a floor area and something moving")
+    spacing = math.sqrt(free_m2 / (agvs + people))
+    other = max(agv_speed if agvs > 1 else 0.0, walking_speed if people else 0.0)
+    closing = agv_speed + other
+    return min(10.0, max(0.5, spacing / closing / 2))
+
+
 class Twin:
     """The digital twin of one floor and its fleet.
 

@@ -287,10 +287,11 @@ def deviation(agv: AgvTwin, graph: FloorGraph) -> float:
 class FaultDetector:
     """Marks an AGV faulty when it is silent (no state for ``silent_after`` seconds), stuck
     (standing for ``stuck_after`` seconds with a mission while the next zone of its way is
-    free), or off its way by more than ``tolerance`` metres. The twin plans the others round
-    a faulty AGV (its zone is closed). A silent AGV is well again when it reports; a stuck one
-    gets its zone opened after ``retry_after`` seconds to try again; a deviating one when it
-    is back on its way."""
+    released to it: it may drive on, and does not), or off its way by more than
+    ``tolerance`` metres. The twin plans the others round a faulty AGV (its zone is
+    closed). A silent AGV is well again when it reports; a stuck one gets its zone opened
+    after ``retry_after`` seconds to try again; a deviating one when it is back on its way.
+    """
 
     silent_after: float = 3.0
     stuck_after: float = 90.0
@@ -306,10 +307,9 @@ class FaultDetector:
         """Raise and clear faults."""
         snap = twin.snapshot
         now = snap.t
-        held = {a.zone for a in snap.agvs.values() if a.zone is not None}
         events: list[Event] = []
         for agv in snap.agvs.values():
-            reason = self._reason(agv, now, twin.graph, held)
+            reason = self._reason(agv, now, twin.graph)
             if agv.fault is None and reason is not None:
                 events.append(FaultRaised(now, agv.id, reason))
                 self.raised[agv.id] = now
@@ -320,7 +320,7 @@ class FaultDetector:
                 self.still_since.pop(agv.id, None)
         twin.record(events)
 
-    def _reason(self, agv: AgvTwin, now: float, graph: FloorGraph, held: set[Zone]) -> str | None:
+    def _reason(self, agv: AgvTwin, now: float, graph: FloorGraph) -> str | None:
         quiet = now - agv.seen
         if quiet > self.silent_after:
             return f"silent: no state for {quiet:.0f} s"
@@ -331,9 +331,8 @@ class FaultDetector:
         if since is None or agv.odometer_m > since[1] + 0.01 or agv.mission is None:
             self.still_since[agv.id] = (now, agv.odometer_m)
             return None
-        way_open = len(agv.path) > 1 and agv.path[1] not in held
-        if way_open and now - since[0] > self.stuck_after:
-            return f"stuck: standing for {now - since[0]:.0f} s with its way free"
+        if agv.released > 0 and now - since[0] > self.stuck_after:
+            return f"stuck: standing for {now - since[0]:.0f} s with its way released"
         return None
 
     def _well(self, agv: AgvTwin, now: float, reason: str | None) -> bool:
