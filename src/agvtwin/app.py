@@ -85,7 +85,10 @@ def build(
     config = TwinConfig(t.cycle, float(interval), t.forget_after)
     twin = Twin(floor, adapter, chargers, setup.params, services, setup.sensor, history, config)
     if history is not None and not twin.resumed:
-        history.set_info(scenario=scenario.name, seed=options.seed, agvs=sim.n)
+        history.set_info(
+            scenario=scenario.name, seed=options.seed, agvs=sim.n,
+            battery_wh=setup.params.battery_wh, reserve=t.charging.reserve,
+        )  # fmt: skip
     return App(scenario, floor, sim, adapter, twin, options)
 
 

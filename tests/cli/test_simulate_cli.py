@@ -61,8 +61,10 @@ def test_simulate_stores_the_history_and_replay_shows_the_twin_at_a_time(
     snapshot = json.loads(text)
     assert code == 0 and 19.0 <= snapshot["t"] <= 20.0 and len(snapshot["agvs"]) == 8
     assert snapshot["agvs"]["agv-1"]["status"] in ("idle", "busy", "charging", "fault")
-    code, text, _ = run(monkeypatch, capsys, "replay", str(db))
+    png = tmp_path / "soc.png"
+    code, text, _ = run(monkeypatch, capsys, "replay", str(db), "--battery-png", str(png))
     assert code == 0 and "agv-8" in text and "map version" in text
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_replay_of_a_missing_history_says_how_to_make_one(monkeypatch, capsys, tmp_path) -> None:

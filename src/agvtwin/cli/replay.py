@@ -12,8 +12,10 @@ from rich.table import Table
 
 from agvtwin.cli.output import console as make_console
 from agvtwin.errors import ParameterError
+from agvtwin.physical.model import AgvParams
 from agvtwin.twin.history import History, HistoryError, database_url
 from agvtwin.twin.model import TwinSnapshot, replay
+from agvtwin.twin.plots import charge_curves, draw_charge
 
 
 def replay_command(
@@ -25,16 +27,30 @@ def replay_command(
         typer.Option(help="Seconds on the twin's clock (default: the end).", show_default=False),
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the snapshot as JSON.")] = False,
+    battery_png: Annotated[
+        Path | None,
+        typer.Option(
+            help="Draw every AGV's state of charge up to --at as a PNG.", show_default=False
+        ),
+    ] = None,
 ) -> None:
     """Show the digital twin as it was at time --at, rebuilt from its stored events."""
     if database_url(db).startswith("sqlite") and not Path(db).is_file():
         raise HistoryError(f"{db}: no such history database (agvtwin simulate --db {db} makes one)")
     if at is not None and at < 0:
         raise ParameterError(f"--at must be >= 0 seconds, got {at}")
+    if battery_png is not None and not battery_png.parent.is_dir():
+        raise ParameterError(f"--battery-png {battery_png}: the folder does not exist")
     history = History(db)
     try:
         snapshot = replay(history.events(until=at))
         last = history.last_time()
+        info = history.info()
+        if battery_png is not None:
+            curves = charge_curves(history.events(until=at))
+            battery = float(info.get("battery_wh", AgvParams.battery_wh))
+            title = f"{info.get('scenario', db)}: state of charge"
+            draw_charge(curves, battery, info.get("reserve"), title).save(battery_png)
     finally:
         history.close()
     if as_json:
