@@ -64,7 +64,7 @@ def build(
     if record_every is not None:
         options = replace(options, record_every=record_every)
     if history is not None and history.count() > 0:
-        setup, options = _resume(history, setup, options)
+        setup, options = _resume(history, setup, options, scenario.name)
     sim = Simulation(setup, options)
     t = scenario.twin
     faults = [InjectedFault(f.agv, f.at, f.seconds, f.kind) for f in t.inject]
@@ -92,8 +92,16 @@ def build(
     return App(scenario, floor, sim, adapter, twin, options)
 
 
-def _resume(history: History, setup: Setup, options: SimOptions) -> tuple[Setup, SimOptions]:
+def _resume(
+    history: History, setup: Setup, options: SimOptions, scenario_name: str
+) -> tuple[Setup, SimOptions]:
     """The setup and options that go on from the twin in ``history``."""
+    known = history.info().get("scenario")
+    if known is not None and known != scenario_name:
+        raise HistoryError(
+            f"{history.target}: the history is of scenario {known!r}, not {scenario_name!r}; "
+            "use a new database or the same scenario"
+        )
     snap = replay(history.events())
     names = [f"agv-{i + 1}" for i in range(len(setup.starts))]
     if set(snap.agvs) != set(names):

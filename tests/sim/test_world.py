@@ -51,3 +51,15 @@ def test_a_walker_walks_its_waypoints_and_waits_for_a_zone_an_agv_holds() -> Non
     for k in range(30, 60):
         w.tick(k * 0.1, 0.1, *_none(), 0.45, held)
     assert w.discs().x[0] <= 3.5 + 1e-9
+
+
+def test_waypoints_no_way_joins_are_refused_with_both_named() -> None:
+    import pytest
+
+    from agvtwin.errors import ParameterError
+
+    graph = floor(["..#..", "..#.."])
+    w = World(np.zeros((20, 50), dtype=bool), 0.1, 0.0, 0.0,
+              walkers=[Walker(((0, 0), (0, 4)))])  # fmt: skip
+    with pytest.raises(ParameterError, match=r"from waypoint \(0, 0\) to \(0, 4\)"):
+        w.attach(lattice_of(graph), 1.0, graph.shape[1])

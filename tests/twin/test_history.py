@@ -99,3 +99,15 @@ def test_a_twin_killed_mid_run_loses_nothing_and_goes_on_from_its_history(tmp_pa
             first[e.agv] = e
     assert {a: first[a].zone for a in first} == {a: s.zone for a, s in snapshot.agvs.items()}
     replay(after)  # the whole history still applies, event by event
+
+
+def test_a_history_of_another_scenario_is_not_continued(tmp_path: Path) -> None:
+    from agvtwin.app import build
+    from agvtwin.sim.scenario import find_scenario, load_scenario
+
+    db = str(tmp_path / "twin.db")
+    path = find_scenario("factory-twin")
+    build(load_scenario(path), path.parent, duration=2.0, history=History(db)).run()
+    other = find_scenario("example-factory")
+    with pytest.raises(HistoryError, match="is of scenario 'factory-twin'"):
+        build(load_scenario(other), other.parent, history=History(db))

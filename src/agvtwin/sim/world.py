@@ -105,8 +105,13 @@ class World:
         for w in self.walkers:
             if not w.waypoints:
                 raise ParameterError("a walker needs at least one waypoint")
-            for z in w.waypoints:
-                self._vertex(z, "a walker's waypoint")
+            stops = [self._vertex(z, "a walker's waypoint") for z in w.waypoints]
+            for a, b in zip(stops, stops[1:] + stops[:1], strict=True):
+                if a != b and not self._route(a, b, set()):
+                    raise ParameterError(
+                        f"a walker cannot walk from waypoint {self._zone(a)} to {self._zone(b)}: "
+                        "no way of free zones joins them"
+                    )
 
     def _vertex(self, zone: tuple[int, int], what: str) -> int:
         assert self.lattice is not None
@@ -120,6 +125,11 @@ class World:
         if v < 0:
             raise ParameterError(f"{what} is in zone {tuple(zone)}, which is not a free zone")
         return int(v)
+
+    def _zone(self, v: int) -> tuple[int, int]:
+        assert self.lattice is not None
+        a, b = divmod(int(self.lattice.zone_of_vertex[v]), self.cols)
+        return a, b
 
     def _centre(self, v: int) -> tuple[float, float]:
         assert self.lattice is not None
