@@ -254,3 +254,43 @@ def test_an_empty_battery_stops_the_agv() -> None:
     sim = Simulation(setup, SimOptions(duration=60.0))
     sim.run()
     assert sim.state.odometer[0] == 0.0 and sim.metrics.min_soc == 0.0
+
+
+def test_a_fast_agv_whose_route_is_cut_within_its_braking_distance_never_leaves_its_zones() -> None:
+    layout = ["..........", "..........", ".........."]
+    stations = {"w": (1, 0), "e": (1, 9)}
+    closed: list[float] = []
+
+    def close_two_ahead(sim: Simulation) -> None:  # _run checks every tick: only held zones
+        if not closed and sim.exit[0] == _vertex(sim, 1, 5) and sim.sigma[0] > 0.85:
+            assert sim.state.v[0] > 1.2  # at speed, less than its braking distance away
+            mask = np.zeros(sim.lattice.n_vertices, bool)
+            mask[_vertex(sim, 1, 6)] = True
+            sim.close_zones(mask)
+            closed.append(sim.t)
+
+    missions = listed_missions([(0.0, "w", "e")])
+    sim, _ = _run(layout, stations, [(1, 0)], missions, 120.0, hook=close_two_ahead)
+    assert closed and sim.metrics.missions_completed == 1 and sim.metrics.collisions == 0
+
+
+def test_agvs_planned_behind_a_cut_agv_are_cut_too_and_go_on_when_the_zone_opens() -> None:
+    layout = ["............"]
+    stations = {"w": (0, 0), "x": (0, 1), "e": (0, 11), "f": (0, 10)}
+    events: dict[str, float] = {}
+
+    def close_and_open(sim: Simulation) -> None:
+        if "closed" not in events and sim.front[0] >= _vertex(sim, 0, 8) and sim.phase[0] == 1:
+            mask = np.zeros(sim.lattice.n_vertices, bool)
+            mask[int(sim.front[0])] = True
+            assert sorted(sim.close_zones(mask)) == [0, 1]  # the one behind is cut as well
+            assert len(set(sim.front.tolist())) == 2  # no two AGVs planned into one zone
+            events["closed"] = sim.t
+        elif "closed" in events and "open" not in events and sim.t > events["closed"] + 5:
+            sim.close_zones(np.zeros(sim.lattice.n_vertices, bool))
+            events["open"] = sim.t
+
+    missions = listed_missions([(0.0, "x", "e"), (0.0, "w", "f")])
+    sim, _ = _run(layout, stations, [(0, 2), (0, 0)], missions, 200.0, hook=close_and_open)
+    assert "open" in events
+    assert sim.metrics.missions_completed == 2 and sim.metrics.deadlocks == 0

@@ -101,6 +101,12 @@ DRIVE = 100
 """The ``kind`` of a slow straight drive back to the zone centre (part of a detour)."""
 DETOUR_SPEED = 0.3
 """m/s of that drive."""
+OVERSHOOT = 0.05
+"""Metres past its stop point an AGV braking normally may come before it brakes hard."""
+STILL = 0.02
+"""m/s under which an AGV counts as standing (a stop maneuver ends there)."""
+CUT_MARGIN = 0.1
+"""Metres of margin on braking distances when a route is cut before a closed zone."""
 TURNS = (Kind.LEFT, Kind.RIGHT)
 TURN_SLACK = 0.02
 """m/s over :attr:`Simulation.turn_entry` at which an AGV still begins a turn (else it stops
@@ -311,6 +317,7 @@ class Simulation:
         self.cut_at = np.full(n, -1, dtype=np.int64)  # each AGV's blocked exit when aborting
         self.detour: list[deque[tuple[float, float, float, float]]] = [deque() for _ in range(n)]
         self.detouring = np.zeros(n, dtype=np.bool_)
+        self.kept: list[list[int]] = [[] for _ in range(n)]  # zones held while aborting
         self.frozen = np.zeros(n, dtype=np.bool_)  # a simulated fault: the drive does not move
         # the first layer: routes, zone queues, the current maneuver
         self.route: list[deque[int | Dwell]] = [deque() for _ in range(n)]
@@ -589,46 +596,128 @@ class Simulation:
                 self.claimed.discard(int(self.park[i]))
                 self.park[i] = -1
         hit = [i for i in range(self.n) if self._cut(i, newly)]
+        hit += self._cascade(hit)
         self.metrics.replans += len(hit)
         for i in hit:
             self.notices.append(Notice(self.t, i, "replanned"))
         self.dirty[:] = True
         return hit
 
+    def _chain(self, i: int) -> list[tuple[int, float, str, int]]:
+        """The zones AGV i's footprint is to reach into, in order, each as ``(zone, metres the
+        AGV drives before it first reaches into it, where it is planned: "exit" (the current
+        maneuver's), "todo" or "route", its index there)``."""
+        out: list[tuple[int, float, str, int]] = []
+        if self.cut_at[i] >= 0:  # aborting: nothing ahead but the way back
+            return out
+        kind, sigma = int(self.kind[i]), float(self.sigma[i])
+        offset = max(float(self.plen[i]) - sigma, 0.0) if kind != IDLE else 0.0
+        zone, place, heading = int(self.zone[i]), self.place[i], int(self.heading[i])
+        if self.exit[i] >= 0:
+            out.append((int(self.exit[i]), float(self.need[i]) - sigma, "exit", 0))
+            d = self._direction(zone, int(self.exit[i]))
+            zone, place, heading = int(self.exit[i]), Place(opposite(d)), d
+        elif kind == int(Kind.STOP):
+            place = Place.CENTRE
+        planned = [(m, z, e, "todo", k) for k, (m, z, e) in enumerate(self.todo[i])]
+        for m, mzone, ex, where, k in planned:
+            cx, cy = self.centre(mzone)
+            p = primitive(m, (float(cx), float(cy)), self.size)
+            if ex >= 0:
+                out.append((ex, offset + need_at(p, self.reach), where, k))
+                zone, place, heading = ex, Place(opposite(m.exit)), m.exit
+            elif m.kind == Kind.STOP:
+                place = Place.CENTRE
+            elif m.kind == Kind.SPIN:
+                heading = m.turn_to
+            offset += p.length
+        for k, entry in enumerate(self.route[i]):
+            if not isinstance(entry, int):
+                offset += self.size  # a station visit: it stands there first
+                continue
+            moves, _ = transition(
+                place, heading, self._direction(zone, entry), self.params.can_spin
+            )
+            cx, cy = self.centre(zone)
+            for m in moves:
+                p = primitive(m, (float(cx), float(cy)), self.size)
+                if m.exit != STAY:
+                    out.append((entry, offset + need_at(p, self.reach), "route", k))
+                offset += p.length
+            d = self._direction(zone, entry)
+            zone, place, heading = entry, Place(opposite(d)), d
+        return out
+
     def _cut(self, i: int, closed: NDArray[np.bool_]) -> bool:
         """Cut AGV i's plan back before the first zone of ``closed`` on it (see
-        :meth:`close_zones`); False when none is on it."""
-        route = self.route[i]
-        exits = [e for _, _, e in self.todo[i] if e >= 0]
-        current = int(self.exit[i]) if self.cut_at[i] < 0 else -1
-        if current >= 0 and closed[current]:  # heading into it: back to this zone's centre
-            self._drop_todo(i)
-            self._drop_route(i, 0)
-            self.cut_at[i] = current
-            self.front[i] = self.zone[i]
-            return True
-        if any(closed[e] for e in exits):
-            self._drop_todo(i)
-            self._drop_route(i, 0)
-            self.front[i] = current if current >= 0 else self.zone[i]
-            return True
-        for k, entry in enumerate(route):
-            if isinstance(entry, int) and closed[entry]:
-                self._drop_route(i, k)
-                kept = [e for e in route if isinstance(e, int)]
-                self.front[i] = (
-                    kept[-1]
-                    if kept
-                    else (exits[-1] if exits else (current if current >= 0 else self.zone[i]))
-                )
-                return True
-        return False
+        :meth:`close_zones`); False when none is on it.
 
-    def _drop_todo(self, i: int) -> None:
-        for _, _, e in reversed(self.todo[i]):
-            if e >= 0:
-                self._unqueue(i, e)
+        An AGV that can stop before that zone at its planned braking keeps everything before
+        it. One that cannot (or is in the maneuver that enters it) brakes as hard as it can,
+        keeps the zones it may still reach while it does (they stay held until it is back),
+        and then goes back to the centre of the zone it is in.
+        """
+        chain = self._chain(i)
+        hit = next((c for c in chain if closed[c[0]]), None)
+        if hit is None:
+            return False
+        v = float(self.state.v[i])
+        planned = v * v / (2 * BRAKING * self.params.acceleration)
+        if hit[2] != "exit" and hit[1] > planned + CUT_MARGIN:
+            self._drop_from(i, hit[2], hit[3])
+            kept = [c[0] for c in chain[: chain.index(hit)]]
+            self.front[i] = kept[-1] if kept else self.zone[i]
+            return True
+        hard = v * v / (2 * self.params.brake_deceleration) + CUT_MARGIN
+        reach = [c for c in chain if c[1] <= hard]
+        rest = next((c for c in chain if c[1] > hard), None)
+        if rest is not None:
+            self._drop_from(i, rest[2], rest[3])
+        self.kept[i] = [c[0] for c in reach]  # released when it is back at its zone's centre
         self.todo[i].clear()
+        route = self.route[i]
+        while route:  # what is left of it lies within reach: dequeued at the end, not now
+            entry = route.pop()
+            if isinstance(entry, Dwell):
+                self._undo_visit(i, entry)
+            else:
+                self.pending[i] -= 1
+        self.cut_at[i] = hit[0]
+        self.front[i] = self.zone[i]
+        return True
+
+    def _drop_from(self, i: int, where: str, k: int) -> None:
+        """Drop AGV i's plan from its k-th todo maneuver or k-th route entry on."""
+        if where == "todo":
+            todo = self.todo[i]
+            while len(todo) > k:
+                _, _, e = todo.pop()
+                if e >= 0:
+                    self._unqueue(i, e)
+            self._drop_route(i, 0)
+        elif where == "route":
+            self._drop_route(i, k)
+
+    def _cascade(self, cut: list[int]) -> list[int]:
+        """AGVs planned into the zone where a cut AGV now stays, after it: cut them before it
+        too (or they would wait for it for ever, and two AGVs would be planned into one zone),
+        and so on for them. Returns the AGVs cut this way."""
+        more: list[int] = []
+        todo = list(cut)
+        while todo:
+            i = todo.pop()
+            stay = int(self.front[i])
+            q = list(self.queue[stay])
+            if i not in q:
+                continue
+            after = [j for j in q[q.index(i) + 1 :] if j != i]
+            only = np.zeros(self.lattice.n_vertices, dtype=np.bool_)
+            only[stay] = True
+            for j in dict.fromkeys(after):
+                if self._cut(j, only):
+                    more.append(j)
+                    todo.append(j)
+        return more
 
     def _drop_route(self, i: int, k: int) -> None:
         """Drop AGV i's route entries from the k-th on, undoing their station visits."""
@@ -655,10 +744,11 @@ class Simulation:
         else:
             self.phase[i] = 0
 
-    def _unqueue(self, i: int, v: int) -> None:
-        """Take AGV i's last place in zone v's queue."""
+    def _unqueue(self, i: int, v: int, first: bool = False) -> None:
+        """Take AGV i's last (or ``first``) place in zone v's queue."""
         q = self.queue[v]
-        for k in range(len(q) - 1, -1, -1):
+        places = range(len(q)) if first else range(len(q) - 1, -1, -1)
+        for k in places:
             if q[k] == i:
                 del q[k]
                 break
@@ -699,10 +789,14 @@ class Simulation:
         self.dirty[i] = True
 
     def _detoured(self, i: int) -> None:
-        """AGV i is back at its zone's centre: let go of the closed zone and the one behind."""
+        """AGV i is back at its zone's centre: let go of the zones it kept while it braked
+        (its oldest places in their queues: a new route may have queued it there again) and
+        of the one behind."""
         self.place[i] = Place.CENTRE
-        if i in self.queue[int(self.cut_at[i])]:
-            self._unqueue(i, int(self.cut_at[i]))
+        for v in self.kept[i]:
+            if v != self.zone[i] and i in self.queue[v]:
+                self._unqueue(i, v, first=True)
+        self.kept[i] = []
         if self.behind[i] >= 0:
             self._release(i)
         self.cut_at[i] = -1
@@ -976,6 +1070,10 @@ class Simulation:
         brake |= (self.exit >= 0) & ~held & (self.sigma >= self.need)
         aborting = (self.cut_at >= 0) & ~self.detouring
         brake |= aborting | self.frozen
+        # a stop point the AGV can no longer keep at its normal deceleration: brake hard
+        v = self.state.v
+        late = v * v / (2 * self.params.acceleration) > self.stop - self.sigma + OVERSHOOT
+        brake |= late & (v > STILL)
         before = self.state
         command = track(before, ref, self.params, brake, self.charging)
         self.state = step(before, command, dt, self.params)
@@ -993,6 +1091,7 @@ class Simulation:
             self._start_detour(i)
         spun = (self.kind == int(Kind.SPIN)) & (np.abs(wrap(self.state.yaw - self.spin_to)) < SPUN)
         done = travelling & (self.plen - self.sigma < DONE) & ~aborting
+        done &= (self.kind != int(Kind.STOP)) | (self.state.v < STILL)  # a stop ends standing
         full = self.charging & (self.state.charge_wh >= self.charge_to)
         dwelt = (self.kind == int(Kind.WAIT)) & ((self.until <= self.t + 1e-9) | full)
         for i in np.flatnonzero(done | spun | dwelt).tolist():
