@@ -19,9 +19,16 @@ from agvtwin.adapters.sim import InjectedFault, SimAdapter
 from agvtwin.floor.model import FloorModel
 from agvtwin.sim.engine import Setup, SimOptions, Simulation
 from agvtwin.sim.scenario import Scenario, resolve
-from agvtwin.twin.events import MissionFinished
+from agvtwin.twin.events import (
+    AlarmCleared,
+    ChargingStopped,
+    Event,
+    FaultCleared,
+    MissionFinished,
+    MissionWithdrawn,
+)
 from agvtwin.twin.history import History, HistoryError
-from agvtwin.twin.model import replay
+from agvtwin.twin.model import TwinSnapshot, replay
 from agvtwin.twin.runtime import Twin, TwinConfig, recalculation_interval
 from agvtwin.twin.services import (
     FaultDetector,
@@ -64,6 +71,13 @@ def build(
     if record_every is not None:
         options = replace(options, record_every=record_every)
     if history is not None and history.count() > 0:
+        known = history.info().get("duration")
+        if known is not None and known != options.duration:
+            # the missions are drawn over the whole run: draw them as the history's run did,
+            # and keep those released within this one
+            first, _, _ = resolve(scenario, base, agvs, float(known), seed, planner)
+            kept = [m for m in first.missions if m.release < options.duration]
+            setup = replace(setup, missions=kept)
         setup, options = _resume(history, setup, options, scenario.name)
     sim = Simulation(setup, options)
     t = scenario.twin
@@ -86,23 +100,51 @@ def build(
     twin = Twin(floor, adapter, chargers, setup.params, services, setup.sensor, history, config)
     if history is not None and not twin.resumed:
         history.set_info(
-            scenario=scenario.name, seed=options.seed, agvs=sim.n,
+            scenario=scenario.name, seed=options.seed, agvs=sim.n, duration=options.duration,
             battery_wh=setup.params.battery_wh, reserve=t.charging.reserve,
         )  # fmt: skip
+    if twin.resumed:
+        twin.record(restart_events(twin.snapshot))
+        for service in services:  # they start afresh: tell them what the history holds
+            service.observe(list(history.events()) if history is not None else [])
     return App(scenario, floor, sim, adapter, twin, options)
+
+
+def restart_events(snap: TwinSnapshot) -> list[Event]:
+    """What a fleet started afresh from a twin's last state has lost: its missions (they are
+    given again), its charging, its faults and alarms (the services look again)."""
+    out: list[Event] = []
+    for name, agv in sorted(snap.agvs.items()):
+        if agv.mission is not None:
+            out.append(MissionWithdrawn(snap.t, name, agv.mission))
+        if agv.charger is not None:
+            out.append(ChargingStopped(snap.t, name))
+        if agv.fault is not None:
+            out.append(FaultCleared(snap.t, name))
+        if agv.alarm is not None:
+            out.append(AlarmCleared(snap.t, name))
+    return out
 
 
 def _resume(
     history: History, setup: Setup, options: SimOptions, scenario_name: str
 ) -> tuple[Setup, SimOptions]:
     """The setup and options that go on from the twin in ``history``."""
-    known = history.info().get("scenario")
-    if known is not None and known != scenario_name:
-        raise HistoryError(
-            f"{history.target}: the history is of scenario {known!r}, not {scenario_name!r}; "
-            "use a new database or the same scenario"
-        )
+    info = history.info()
+    asked = {"scenario": scenario_name, "seed": options.seed}
+    for key, value in asked.items():
+        if key in info and info[key] != value:
+            raise HistoryError(
+                f"{history.target}: the history is of a run with {key} {info[key]!r}, this one "
+                f"has {value!r}; continue with the same (the missions depend on it) or use a "
+                "new database"
+            )
     snap = replay(history.events())
+    if snap.t >= options.duration:
+        raise HistoryError(
+            f"{history.target}: the history already reaches {snap.t:g} s; to go on, give a "
+            f"duration beyond that (--duration)"
+        )
     names = [f"agv-{i + 1}" for i in range(len(setup.starts))]
     if set(snap.agvs) != set(names):
         raise HistoryError(
@@ -112,17 +154,23 @@ def _resume(
     starts: list[tuple[int, int]] = []
     headings: list[int] = []
     charges: list[float] = []
+    odometers: list[float] = []
     for name in names:
         agv = snap.agvs[name]
         assert agv.zone is not None
         starts.append(agv.zone)
-        headings.append(round(-agv.yaw / (math.pi / 2)) % 4)
+        yaw = agv.yaw - setup.graph.geometry.corner.yaw  # the zone grid's frame
+        headings.append(round(-yaw / (math.pi / 2)) % 4)
         charges.append(agv.charge_wh / setup.params.battery_wh)
+        odometers.append(agv.odometer_m)
     delivered = _delivered(history)
     missions = [
         replace(m, release=max(m.release, snap.t)) for m in setup.missions if m.id not in delivered
     ]
-    setup = replace(setup, starts=starts, headings=headings, charges=charges, missions=missions)
+    setup = replace(
+        setup, starts=starts, headings=headings, charges=charges, missions=missions,
+        odometers=odometers,
+    )  # fmt: skip
     return setup, replace(options, start=snap.t)
 
 

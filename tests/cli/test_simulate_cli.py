@@ -70,3 +70,18 @@ def test_simulate_stores_the_history_and_replay_shows_the_twin_at_a_time(
 def test_replay_of_a_missing_history_says_how_to_make_one(monkeypatch, capsys, tmp_path) -> None:
     code, _, err = run(monkeypatch, capsys, "replay", str(tmp_path / "none.db"))
     assert code == 2 and "agvtwin simulate --db" in err
+
+
+def test_replay_of_a_file_that_is_no_history_says_so_and_leaves_it_alone(
+    monkeypatch, capsys, tmp_path
+) -> None:
+    import sqlite3
+
+    other = tmp_path / "other.db"
+    with sqlite3.connect(other) as conn:
+        conn.execute("CREATE TABLE orders (id INTEGER)")
+    code, _, err = run(monkeypatch, capsys, "replay", str(other))
+    assert code == 2 and "not an agvtwin history" in err and "\n" not in err.strip()
+    with sqlite3.connect(other) as conn:
+        tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master")}
+    assert tables == {"orders"}

@@ -3,6 +3,7 @@
 from pathlib import Path
 
 import pytest
+import yaml
 
 from agvtwin.sim.scenario import (
     ScenarioError,
@@ -67,3 +68,18 @@ def test_a_station_off_the_floor_is_refused(tmp_path) -> None:
 def test_an_unknown_scenario_name_lists_the_shipped_ones() -> None:
     with pytest.raises(ScenarioError, match="example-factory"):
         find_scenario("no-such-scenario")
+
+
+@pytest.mark.parametrize(
+    ("twin", "obstacles", "message"),
+    [
+        ({"charging": {"reserve": 0.15, "target": 0.1}}, {}, "above reserve"),
+        ({"state_interval": 5.0}, {}, "silent_after"),
+        ({}, {"pallets": [{"zone": [1, 1], "appear": 100, "remove": 50}]}, "must come after"),
+    ],
+)
+def test_twin_settings_that_cannot_work_are_refused(tmp_path, twin, obstacles, message) -> None:
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump({"twin": twin, "obstacles": obstacles}))
+    with pytest.raises(ScenarioError, match=message):
+        load_scenario(path)

@@ -109,5 +109,16 @@ def test_a_history_of_another_scenario_is_not_continued(tmp_path: Path) -> None:
     path = find_scenario("factory-twin")
     build(load_scenario(path), path.parent, duration=2.0, history=History(db)).run()
     other = find_scenario("example-factory")
-    with pytest.raises(HistoryError, match="is of scenario 'factory-twin'"):
+    with pytest.raises(HistoryError, match="run with scenario 'factory-twin'"):
         build(load_scenario(other), other.parent, history=History(db))
+
+
+def test_a_history_is_continued_only_beyond_where_it_ends(tmp_path: Path) -> None:
+    from agvtwin.app import build
+    from agvtwin.sim.scenario import find_scenario, load_scenario
+
+    db = str(tmp_path / "twin.db")
+    path = find_scenario("factory-twin")
+    build(load_scenario(path), path.parent, duration=3.0, history=History(db)).run()
+    with pytest.raises(HistoryError, match="already reaches 3 s"):
+        build(load_scenario(path), path.parent, duration=2.0, history=History(db))

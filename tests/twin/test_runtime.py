@@ -178,3 +178,12 @@ def test_a_stalled_agv_with_its_way_released_is_found_stuck_and_tried_again(tmp_
     assert 20.0 <= raised[0].t <= 40.0
     assert any(isinstance(e, FaultCleared) for e in events)
     assert app.sim.state.odometer[0] > 1.0  # it drove on once the stall was over
+
+
+def test_what_a_silent_agv_did_reaches_the_twin_when_it_is_heard_again(tmp_path) -> None:
+    inject = {"inject": [{"agv": 0, "at": 5, "seconds": 60, "kind": "silent"}]}
+    app = _app(_scenario(tmp_path, twin={"sensor": None, **inject}), duration=150.0)
+    app.run()
+    delivered = sum(a.delivered for a in app.twin.snapshot.agvs.values())
+    assert delivered == app.sim.metrics.missions_completed >= 2
+    assert app.twin.rejected == 0

@@ -7,8 +7,15 @@ from types import MappingProxyType
 
 import pytest
 
+from agvtwin.errors import ParameterError
 from agvtwin.physical.model import AgvParams
-from agvtwin.twin.events import AlarmRaised, Event, FaultRaised
+from agvtwin.twin.events import (
+    AlarmRaised,
+    ChargingStarted,
+    ChargingStopped,
+    Event,
+    FaultRaised,
+)
 from agvtwin.twin.model import AgvTwin, TwinSnapshot, apply
 from agvtwin.twin.services import (
     FaultDetector,
@@ -96,16 +103,28 @@ def test_the_charge_estimate_counts_distance_and_time() -> None:
     assert service.estimate(later, P) == pytest.approx(expected)
 
 
-def test_an_agv_is_released_to_work_once_charged() -> None:
+def test_an_agv_is_released_to_work_once_charged_even_within_one_period() -> None:
     twin = _twin(0.0, _agv("a", 100.0))
     service = ReserveCharging()
     service.step(twin)
-    twin.snapshot = replace(twin.snapshot, agvs=MappingProxyType(
-        {"a": _agv("a", 200.0, charger="c-near")}))  # fmt: skip
+    assert twin.adapter.sent == [("a", "c-near")]
+    # the charge begins and ends between two steps of the service: it hears of both
+    service.observe([ChargingStarted(1.0, "a", "c-near"), ChargingStopped(1.5, "a")])
+    twin.snapshot = replace(twin.snapshot, t=2.0, agvs=MappingProxyType({"a": _agv("a", 300.0)}))
     service.step(twin)
-    twin.snapshot = replace(twin.snapshot, agvs=MappingProxyType({"a": _agv("a", 300.0)}))
+    assert twin.adapter.held["a"] is False and service.charges == 1 and service.sent == {}
+
+
+def test_a_charger_is_not_sent_an_agv_the_fleet_refuses_and_is_tried_again() -> None:
+    twin = _twin(0.0, _agv("a", 100.0))
+
+    def busy(agv: str, charger: str, until_wh: float, seconds: float) -> None:
+        raise ParameterError(f"AGV {agv} has a mission or errand")
+
+    twin.adapter.send_to_charger = busy  # type: ignore[method-assign]
+    service = ReserveCharging()
     service.step(twin)
-    assert twin.adapter.held["a"] is False and service.charges == 1
+    assert service.sent == {}  # not taken: the next step tries again
 
 
 def test_no_progress_raises_an_alarm_and_asks_for_the_complete_planner() -> None:

@@ -6,13 +6,14 @@ each reports its state every ``state_interval`` seconds (VDA 5050 asks for at le
 every 30 s; vehicles usually send one a second), with its planned path when that changed; what
 the fleet did in between (missions given and delivered, charging) comes as events with the
 time it happened. Faults can be injected, to try the twin's fault detection: a *silent* AGV
-stops reporting, a *stalled* one stops moving.
+stops reporting (what it did meanwhile reaches the twin when it is heard again, as a real AGV
+resends its state), a *stalled* one stops moving.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -78,6 +79,7 @@ class SimAdapter:
         self._next_report = sim.t
         self._outbox: list[Event] = []
         self._paths: list[tuple[Zone, ...]] = [() for _ in range(sim.n)]
+        self._held: list[list[Event]] = [[] for _ in range(sim.n)]
         self._report()
 
     @property
@@ -147,7 +149,11 @@ class SimAdapter:
         sim = self.sim
         for n in sim.notices:
             event = self._event(n)
-            if event is not None and not self._silent(n.agv, n.t):
+            if event is None:
+                continue
+            if self._silent(n.agv, n.t):  # not lost: it tells when it is heard again
+                self._held[n.agv].append(event)
+            else:
                 self._outbox.append(event)
         sim.notices.clear()
 
@@ -175,6 +181,9 @@ class SimAdapter:
         for i, name in enumerate(self._names):
             if self._silent(i, t):
                 continue
+            if self._held[i]:  # back after a silence: what happened meanwhile, first
+                self._outbox.extend(replace(e, t=t) for e in self._held[i])
+                self._held[i] = []
             a, b = divmod(int(sim.lattice.zone_of_vertex[sim.zone[i]]), cols)
             report = StateReported(
                 t, name, float(x[i]), float(y[i]), float(yaw[i]), float(s.v[i]),

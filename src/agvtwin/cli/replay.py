@@ -41,7 +41,7 @@ def replay_command(
         raise ParameterError(f"--at must be >= 0 seconds, got {at}")
     if battery_png is not None and not battery_png.parent.is_dir():
         raise ParameterError(f"--battery-png {battery_png}: the folder does not exist")
-    history = History(db)
+    history = History(db, create=False)
     try:
         snapshot = replay(history.events(until=at))
         last = history.last_time()

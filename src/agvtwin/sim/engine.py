@@ -30,7 +30,7 @@ import math
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -176,6 +176,7 @@ class Setup:
         charges: each AGV's state of charge at the start (share of the battery; None: full).
         world: the true floor with its pallets and people (None: nothing but the map).
         sensor: the AGVs' range sensor (None: they carry none; needs ``world``).
+        odometers: each AGV's odometer at the start (None: 0; a run that goes on).
     """
 
     graph: FloorGraph
@@ -187,6 +188,7 @@ class Setup:
     charges: list[float] | None = None
     world: World | None = None
     sensor: RangeSensor | None = None
+    odometers: list[float] | None = None
 
 
 @dataclass(frozen=True)
@@ -354,6 +356,8 @@ class Simulation:
         # the physical layer and the measurements
         charges = 1.0 if setup.charges is None else np.asarray(setup.charges, dtype=np.float64)
         self.state = fleet(cx, cy, self.pyaw, params, charges)
+        if setup.odometers is not None:
+            self.state = replace(self.state, odometer=np.array(setup.odometers, dtype=np.float64))
         self.truth = setup.world
         if self.truth is not None:
             self.truth.attach(self.lattice, self.size, self.cols)

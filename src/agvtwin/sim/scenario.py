@@ -128,6 +128,12 @@ class PalletSpec(_Strict):
     remove: Annotated[float, Field(gt=0)] | None = None
     size: Annotated[float, Field(gt=0)] = 0.8
 
+    @model_validator(mode="after")
+    def _in_order(self) -> PalletSpec:
+        if self.remove is not None and self.remove <= self.appear:
+            raise ValueError(f"remove ({self.remove} s) must come after appear ({self.appear} s)")
+        return self
+
 
 class WalkerSpec(_Strict):
     """A person walking through ``waypoints`` (zones) from ``start`` s."""
@@ -162,6 +168,15 @@ class ChargingSpec(_Strict):
     reserve: Share = 0.15
     target: Share = 0.6
     max_seconds: Annotated[float, Field(gt=0)] = 1800.0
+
+    @model_validator(mode="after")
+    def _target_above_reserve(self) -> ChargingSpec:
+        if self.target < self.reserve + 0.05:
+            raise ValueError(
+                f"target ({self.target}) must be at least 0.05 above reserve ({self.reserve}): "
+                "an AGV charged to its reserve would be sent back to charge at once"
+            )
+        return self
 
 
 class MonitorSpec(_Strict):
@@ -202,6 +217,16 @@ class TwinSpec(_Strict):
     monitor: MonitorSpec = MonitorSpec()
     faults: FaultSpec = FaultSpec()
     inject: list[InjectSpec] = []
+
+    @model_validator(mode="after")
+    def _heard_often_enough(self) -> TwinSpec:
+        if self.faults.silent_after <= self.state_interval + self.cycle:
+            raise ValueError(
+                f"faults.silent_after ({self.faults.silent_after} s) must be longer than "
+                f"state_interval plus cycle ({self.state_interval + self.cycle:g} s), or every "
+                "AGV would count as silent between its reports"
+            )
+        return self
 
 
 class ListedMission(_Strict):

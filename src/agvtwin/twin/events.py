@@ -52,6 +52,15 @@ class MissionAssigned:
 
 
 @dataclass(frozen=True)
+class MissionWithdrawn:
+    """The second control layer took a mission back from an AGV (it will be given again)."""
+
+    t: float
+    agv: str
+    mission: int
+
+
+@dataclass(frozen=True)
 class MissionFinished:
     """An AGV delivered its mission."""
 
@@ -162,6 +171,7 @@ Event = (
     StateReported
     | MissionAssigned
     | MissionFinished
+    | MissionWithdrawn
     | PathPlanned
     | MapUpdated
     | ZoneBlocked
@@ -177,9 +187,9 @@ Event = (
 EVENT_TYPES: dict[str, type[Any]] = {
     cls.__name__: cls
     for cls in (
-        StateReported, MissionAssigned, MissionFinished, PathPlanned, MapUpdated, ZoneBlocked,
-        ZoneUnblocked, ChargingStarted, ChargingStopped, FaultRaised, FaultCleared, AlarmRaised,
-        AlarmCleared, ConnectionChanged,
+        StateReported, MissionAssigned, MissionFinished, MissionWithdrawn, PathPlanned,
+        MapUpdated, ZoneBlocked, ZoneUnblocked, ChargingStarted, ChargingStopped, FaultRaised,
+        FaultCleared, AlarmRaised, AlarmCleared, ConnectionChanged,
     )
 }  # fmt: skip
 _ZONES = {"zone"}

@@ -30,6 +30,7 @@ from sqlalchemy import (
     event,
     func,
     insert,
+    inspect,
     select,
 )
 from sqlalchemy.engine import Engine
@@ -76,7 +77,7 @@ class History:
         target: a SQLite file path (created if missing) or a ``postgresql://`` URL.
     """
 
-    def __init__(self, target: str) -> None:
+    def __init__(self, target: str, create: bool = True) -> None:
         self.target = target
         url = database_url(target)
         if url.startswith("sqlite:///"):
@@ -87,9 +88,15 @@ class History:
             self.engine: Engine = create_engine(url)
             if url.startswith("sqlite"):
                 event.listen(self.engine, "connect", _sqlite_pragmas)
-            _META.create_all(self.engine)
+            if create:
+                _META.create_all(self.engine)
+            elif not inspect(self.engine).has_table(EVENTS.name):
+                raise HistoryError(
+                    f"{target}: not an agvtwin history (no {EVENTS.name} table); "
+                    "agvtwin simulate --db makes one"
+                )
         except (SQLAlchemyError, ImportError) as exc:
-            raise HistoryError(f"{target}: cannot open the history database ({exc})") from exc
+            raise HistoryError(f"{target}: cannot open the history database ({_why(exc)})") from exc
 
     def append(self, events: Iterable[Event]) -> int:
         """Store events (one transaction); returns how many."""
@@ -101,7 +108,7 @@ class History:
                 with self.engine.begin() as conn:
                     conn.execute(insert(EVENTS), rows)
             except SQLAlchemyError as exc:
-                raise HistoryError(f"{self.target}: cannot store events ({exc})") from exc
+                raise HistoryError(f"{self.target}: cannot store events ({_why(exc)})") from exc
         return len(rows)
 
     def events(self, until: float | None = None) -> Iterator[Event]:
@@ -114,35 +121,53 @@ class History:
                 for (body,) in conn.execute(query):
                     yield from_record(json.loads(body))
         except SQLAlchemyError as exc:
-            raise HistoryError(f"{self.target}: cannot read events ({exc})") from exc
+            raise HistoryError(f"{self.target}: cannot read events ({_why(exc)})") from exc
 
     def count(self) -> int:
         """Number of stored events."""
-        with self.engine.connect() as conn:
-            return int(conn.execute(select(func.count()).select_from(EVENTS)).scalar_one())
+        try:
+            with self.engine.connect() as conn:
+                return int(conn.execute(select(func.count()).select_from(EVENTS)).scalar_one())
+        except SQLAlchemyError as exc:
+            raise HistoryError(f"{self.target}: cannot count events ({_why(exc)})") from exc
 
     def last_time(self) -> float | None:
         """The time of the last stored event (None: empty)."""
-        with self.engine.connect() as conn:
-            value = conn.execute(select(func.max(EVENTS.c.t))).scalar_one()
+        try:
+            with self.engine.connect() as conn:
+                value = conn.execute(select(func.max(EVENTS.c.t))).scalar_one()
+        except SQLAlchemyError as exc:
+            raise HistoryError(f"{self.target}: cannot read events ({_why(exc)})") from exc
         return None if value is None else float(value)
 
     def info(self) -> dict[str, Any]:
         """What the twin noted about the run (scenario, options), as JSON values."""
-        with self.engine.connect() as conn:
-            rows = conn.execute(select(INFO.c.key, INFO.c.value)).all()
+        try:
+            with self.engine.connect() as conn:
+                rows = conn.execute(select(INFO.c.key, INFO.c.value)).all()
+        except SQLAlchemyError as exc:
+            raise HistoryError(f"{self.target}: cannot read the run's notes ({_why(exc)})") from exc
         return {k: json.loads(v) for k, v in rows}
 
     def set_info(self, **values: Any) -> None:
         """Note values about the run (replacing earlier ones)."""
-        with self.engine.begin() as conn:
-            for key, value in values.items():
-                conn.execute(INFO.delete().where(INFO.c.key == key))
-                conn.execute(insert(INFO), {"key": key, "value": json.dumps(value)})
+        try:
+            with self.engine.begin() as conn:
+                for key, value in values.items():
+                    conn.execute(INFO.delete().where(INFO.c.key == key))
+                    conn.execute(insert(INFO), {"key": key, "value": json.dumps(value)})
+        except SQLAlchemyError as exc:
+            raise HistoryError(f"{self.target}: cannot note the run ({_why(exc)})") from exc
 
     def close(self) -> None:
         """Close the connections."""
         self.engine.dispose()
+
+
+def _why(exc: BaseException) -> str:
+    """The first line of what the database said (SQLAlchemy adds a paragraph and a link)."""
+    reason = getattr(exc, "orig", None) or exc
+    return str(reason).strip().splitlines()[0] if str(reason).strip() else type(exc).__name__
 
 
 def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:

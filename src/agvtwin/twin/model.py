@@ -25,6 +25,7 @@ from agvtwin.twin.events import (
     MapUpdated,
     MissionAssigned,
     MissionFinished,
+    MissionWithdrawn,
     PathPlanned,
     StateReported,
     TwinError,
@@ -154,6 +155,10 @@ def apply(snapshot: TwinSnapshot, event: Event) -> TwinSnapshot:
         if agv.mission == event.mission:
             done = replace(done, mission=None, path=())
         return _with(nxt, done)
+    if isinstance(event, MissionWithdrawn):
+        if agv.mission != event.mission:
+            return nxt  # it carries another by now: nothing to take back
+        return _with(nxt, replace(agv, mission=None, path=()))
     if isinstance(event, PathPlanned):
         return _with(nxt, replace(agv, path=event.path))
     if isinstance(event, ChargingStarted):

@@ -124,6 +124,7 @@ class Twin:
         self._awaiting: dict[str, tuple[set[Zone], float]] = {}
         self.map_updates = 0
         self._closed: set[Zone] = set()
+        self._faults_closed: set[Zone] = set()
         now = adapter.now
         self._next_recalc = now + config.recalculation
         self._next_service = [now] * len(self.services)
@@ -177,6 +178,8 @@ class Twin:
         if not done:
             return
         self._snapshot = snapshot
+        for service in self.services:
+            service.observe(done)
         for e in done:
             if isinstance(e, PathPlanned) and e.agv in self._awaiting:
                 zones, seen = self._awaiting[e.agv]
@@ -222,12 +225,11 @@ class Twin:
         if now + 1e-9 >= self._next_recalc:
             self._regenerate(now)
             self._next_recalc += self.config.recalculation
-        faulty = self._fault_zones()
         for k, service in enumerate(self.services):
             if now + 1e-9 >= self._next_service[k]:
                 service.step(self)
                 self._next_service[k] = now + service.period
-        if self._fault_zones() != faulty:
+        if self._fault_zones() != self._faults_closed:  # a fault raised or cleared, or moved
             self._apply_closures()
 
     def run(self, until: float, progress: Callable[[float], None] | None = None) -> None:
@@ -284,7 +286,8 @@ class Twin:
                     base.zone(int(z)) for z in range(base.n_zones)
                     if base.free.flat[z] and not self._graph.free.flat[z]
                 }  # fmt: skip
-        closed = map_closed | set(self._snapshot.blocked) | self._fault_zones()
+        self._faults_closed = self._fault_zones()
+        closed = map_closed | set(self._snapshot.blocked) | self._faults_closed
         if closed == self._closed:
             return []
         self._closed = closed

@@ -9,6 +9,7 @@ planner (section IV.E); the others are what a factory needs next.
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -16,11 +17,14 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from agvtwin.errors import AgvtwinError
 from agvtwin.floor.graph import FloorGraph, distances_from
 from agvtwin.physical.model import AgvParams
 from agvtwin.twin.events import (
     AlarmCleared,
     AlarmRaised,
+    ChargingStarted,
+    ChargingStopped,
     Event,
     FaultCleared,
     FaultRaised,
@@ -28,6 +32,8 @@ from agvtwin.twin.events import (
 )
 from agvtwin.twin.model import AgvTwin, Status, TwinSnapshot
 from agvtwin.twin.vehicles import VehicleAdapter
+
+log = logging.getLogger(__name__)
 
 
 class TwinView(Protocol):
@@ -77,6 +83,10 @@ class Service(Protocol):
         """What the service did and measured, for the run's report."""
         ...
 
+    def observe(self, events: list[Event]) -> None:
+        """See every batch of events the twin applied (between steps: none is missed)."""
+        ...
+
 
 def trip_wh(params: AgvParams, metres: float, speed: float) -> float:
     """Energy to drive ``metres`` at a mean ``speed``: per metre plus the idle draw meanwhile."""
@@ -98,8 +108,9 @@ class ReserveCharging:
     """The paper's charging planner, made dependable.
 
     It counts distance and time per AGV and estimates its state of charge from them with the
-    AGVs' energy model (starting from the charge the AGV reported when it first did; the
-    decision uses the lower of the estimate and the latest reported charge). An AGV whose
+    AGVs' energy model (starting from the charge the AGV reported when it first did, and
+    again after each charge; the decision uses the lower of the estimate and the latest
+    reported charge). An AGV whose
     charge nears ``reserve`` of the battery plus the energy to reach the nearest charger and
     to finish a mission gets no new mission; once it has none, it is sent, through the
     second control layer, to the nearest free charger, and charges to ``target`` or for at
@@ -125,6 +136,8 @@ class ReserveCharging:
     held: set[str] = field(default_factory=set)
     sent: dict[str, str] = field(default_factory=dict)  # AGV -> charger
     started: set[str] = field(default_factory=set)
+    finished: set[str] = field(default_factory=set)
+    recount: set[str] = field(default_factory=set)
     charges: int = 0
     waited: list[float] = field(default_factory=list)
     since: dict[str, float] = field(default_factory=dict)
@@ -133,7 +146,8 @@ class ReserveCharging:
     def estimate(self, agv: AgvTwin, params: AgvParams) -> float:
         """The AGV's estimated charge (Wh), counted on from its last report."""
         b = self.batteries.get(agv.id)
-        if b is None:
+        if b is None or agv.id in self.recount:  # first seen, or just charged: start again
+            self.recount.discard(agv.id)
             b = self.batteries[agv.id] = _Battery(agv.seen, agv.odometer_m, agv.charge_wh)
             return b.wh
         dt = agv.seen - b.t
@@ -149,10 +163,14 @@ class ReserveCharging:
         snap, params, now = twin.snapshot, twin.params, twin.snapshot.t
         to_charger = self._to_charger(twin)
         needy: list[tuple[float, str]] = []
+        for name in sorted(self.finished):  # charged: back to work
+            self.finished.discard(name)
+            if self.sent.pop(name, None) is not None:
+                self.held.discard(name)
+                twin.adapter.hold_back(name, False)
         for agv in snap.agvs.values():
             wh = min(self.estimate(agv, params), agv.charge_wh)
             if agv.id in self.sent:
-                self._follow(twin, agv)
                 continue
             if agv.zone is None:
                 continue
@@ -174,23 +192,28 @@ class ReserveCharging:
             zone = snap.agvs[name].zone
             assert zone is not None  # needy AGVs have one
             charger = min(free, key=lambda c: self._metres(twin, c, zone))
-            twin.adapter.send_to_charger(
-                name, charger, self.target * params.battery_wh, self.max_seconds
-            )
+            try:
+                twin.adapter.send_to_charger(
+                    name, charger, self.target * params.battery_wh, self.max_seconds
+                )
+            except AgvtwinError as exc:  # e.g. the fleet gave it work the twin has not heard of
+                log.warning("charging: cannot send %s to %s yet: %s", name, charger, exc)
+                continue
             self.sent[name] = charger
             taken.add(charger)
             self.waited.append(now - self.since.get(name, now))
 
-    def _follow(self, twin: TwinView, agv: AgvTwin) -> None:
-        if agv.charger is not None:
-            if agv.id not in self.started:
-                self.started.add(agv.id)
+    def observe(self, events: list[Event]) -> None:
+        """Charges begun and ended, as they happen."""
+        for e in events:
+            if isinstance(e, ChargingStarted) and e.agv in self.sent:
+                self.started.add(e.agv)
                 self.charges += 1
-        elif agv.id in self.started:  # charged: back to work
-            self.started.discard(agv.id)
-            del self.sent[agv.id]
-            self.held.discard(agv.id)
-            twin.adapter.hold_back(agv.id, False)
+            elif isinstance(e, ChargingStopped):
+                self.recount.add(e.agv)  # the charger put in what it did: count on from there
+                if e.agv in self.started:
+                    self.started.discard(e.agv)
+                    self.finished.add(e.agv)
 
     def _metres(self, twin: TwinView, charger: str, zone: Zone) -> float:
         rows = self._rows(twin)
@@ -265,6 +288,9 @@ class ProgressMonitor:
     def summary(self) -> dict[str, Any]:
         """Alarms raised and cleared."""
         return {"alarms": self.alarms, "cleared": self.resolved}
+
+    def observe(self, events: list[Event]) -> None:
+        """Nothing: the monitor looks at snapshots."""
 
 
 def deviation(agv: AgvTwin, graph: FloorGraph) -> float:
@@ -347,6 +373,12 @@ class FaultDetector:
         """Faults raised, by kind."""
         return {"faults": dict(self.faults)}
 
+    def observe(self, events: list[Event]) -> None:
+        """Faults raised before this detector started (a resumed twin): when they were."""
+        for e in events:
+            if isinstance(e, FaultRaised):
+                self.raised.setdefault(e.agv, e.t)
+
 
 @dataclass
 class Kpis:
@@ -386,6 +418,9 @@ class Kpis:
                 self.busy[agv.id] = self.busy.get(agv.id, 0.0) + dt
             if agv.mission is not None and agv.speed < 0.01 and agv.zone is not None:
                 self.waiting[agv.zone] = self.waiting.get(agv.zone, 0.0) + dt
+
+    def observe(self, events: list[Event]) -> None:
+        """Nothing: the KPIs are sampled from snapshots."""
 
     def summary(self) -> dict[str, Any]:
         """The figures (utilisation as shares; the ten most congested zones)."""
