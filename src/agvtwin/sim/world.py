@@ -19,6 +19,7 @@ from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from agvtwin.errors import ParameterError
@@ -283,6 +284,7 @@ class World:
         return grid
 
 
+@njit(cache=True)
 def stamp_discs(
     grid: NDArray[np.bool_],
     rows: NDArray[np.float64],
@@ -291,11 +293,9 @@ def stamp_discs(
 ) -> None:
     """Mark the cells whose centres lie within the discs (pixel units) as occupied."""
     h, w = grid.shape
-    for r, c, rad in zip(rows.tolist(), cols.tolist(), radii.tolist(), strict=True):
-        r0, r1 = max(0, int(r - rad)), min(h, int(r + rad) + 1)
-        c0, c1 = max(0, int(c - rad)), min(w, int(c + rad) + 1)
-        if r0 >= r1 or c0 >= c1:
-            continue
-        rr, cc = np.mgrid[r0:r1, c0:c1]
-        inside = (rr + 0.5 - r) ** 2 + (cc + 0.5 - c) ** 2 <= rad * rad
-        grid[r0:r1, c0:c1] |= inside
+    for k in range(rows.size):
+        r, c, rad = rows[k], cols[k], radii[k]
+        for i in range(max(0, int(r - rad)), min(h, int(r + rad) + 1)):
+            for j in range(max(0, int(c - rad)), min(w, int(c + rad) + 1)):
+                if (i + 0.5 - r) ** 2 + (j + 0.5 - c) ** 2 <= rad * rad:
+                    grid[i, j] = True
