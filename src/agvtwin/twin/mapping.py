@@ -47,6 +47,8 @@ class LatestMap:
         self.row0, self.col0 = float(zones.row0), float(zones.col0)
         self.resolution = floor.grid.resolution
         self.scans = 0
+        self.changes = 0
+        """Pixels that turned occupied or free in scans so far (forgetting not counted)."""
 
     def pixel(
         self, x: NDArray[np.float64], y: NDArray[np.float64]
@@ -68,13 +70,18 @@ class LatestMap:
         """Fuse one scan of every AGV taken at time ``t`` from poses ``x, y, yaw`` (zone grid
         frame; the AGVs' bodies, of radius ``body``, are masked out)."""
         rows, cols = self.pixel(x, y)
-        _fuse(
+        self.changes += _fuse(
             self.seen, self.prior_free, rows, cols, np.asarray(yaw, np.float64), sensor.angles(),
             np.asarray(ranges, np.float64) / self.resolution, start / self.resolution,
             sensor.range_m / self.resolution, (body + 1.5 * self.resolution) / self.resolution, t,
             self.forget_after, self.first,
         )  # fmt: skip
         self.scans += 1
+
+    def next_expiry(self, t: float) -> float:
+        """When the first obstacle pixel seen lately is forgotten (inf: none)."""
+        recent = self.seen[self.seen >= t - self.forget_after]
+        return float(recent.min()) + self.forget_after if recent.size else np.inf
 
     def occupied(self, t: float) -> NDArray[np.bool_]:
         """Map pixels occupied at time ``t``: the prior's and the obstacles seen lately."""
@@ -124,8 +131,9 @@ def _fuse(
     t: float,
     forget: float,
     first_seen: NDArray[np.float64],
-) -> None:
+) -> int:
     h, w = seen.shape
+    changes = 0
     step = 0.5
     for i in range(rows.size):
         for k in range(angles.size):
@@ -150,6 +158,10 @@ def _fuse(
                     if not on_agv:
                         if seen[ri, ci] < t - forget:
                             first_seen[ri, ci] = t
+                            changes += 1
                         seen[ri, ci] = t
                 else:
+                    if seen[ri, ci] >= t - forget:
+                        changes += 1
                     seen[ri, ci] = -np.inf
+    return changes

@@ -125,6 +125,7 @@ class Twin:
         self.map_updates = 0
         self._closed: set[Zone] = set()
         self._faults_closed: set[Zone] = set()
+        self._regenerated = (-1, 0.0)  # the latest map's changes then, and its next expiry
         now = adapter.now
         self._next_recalc = now + config.recalculation
         self._next_service = [now] * len(self.services)
@@ -243,7 +244,10 @@ class Twin:
         """The graph from the latest map; when zones changed, close and open them."""
         if self.latest is None:
             return
+        if self.latest.changes == self._regenerated[0] and now < self._regenerated[1]:
+            return  # no pixel changed since the last regeneration: neither can a zone
         new = regenerate(self.latest, now)
+        self._regenerated = (self.latest.changes, self.latest.next_expiry(now))
         diff = diff_graphs(self._graph, new)
         if diff.empty:
             return
