@@ -147,6 +147,10 @@ class SimAdapter:
 
     def _notices(self) -> None:
         sim = self.sim
+        for i, held in enumerate(self._held):  # heard again: what happened meanwhile, first
+            if held and not self._silent(i, sim.t):
+                self._outbox.extend(replace(e, t=sim.t) for e in held)
+                self._held[i] = []
         for n in sim.notices:
             event = self._event(n)
             if event is None:
@@ -181,9 +185,6 @@ class SimAdapter:
         for i, name in enumerate(self._names):
             if self._silent(i, t):
                 continue
-            if self._held[i]:  # back after a silence: what happened meanwhile, first
-                self._outbox.extend(replace(e, t=t) for e in self._held[i])
-                self._held[i] = []
             a, b = divmod(int(sim.lattice.zone_of_vertex[sim.zone[i]]), cols)
             report = StateReported(
                 t, name, float(x[i]), float(y[i]), float(yaw[i]), float(s.v[i]),

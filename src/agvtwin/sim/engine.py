@@ -600,7 +600,7 @@ class Simulation:
                 self.claimed.discard(int(self.park[i]))
                 self.park[i] = -1
         hit = [i for i in range(self.n) if self._cut(i, newly)]
-        hit += self._cascade(hit)
+        hit = list(dict.fromkeys(hit + self._cascade(hit)))
         self.metrics.replans += len(hit)
         for i in hit:
             self.notices.append(Notice(self.t, i, "replanned"))
@@ -612,12 +612,12 @@ class Simulation:
         AGV drives before it first reaches into it, where it is planned: "exit" (the current
         maneuver's), "todo" or "route", its index there)``."""
         out: list[tuple[int, float, str, int]] = []
-        if self.cut_at[i] >= 0:  # aborting: nothing ahead but the way back
-            return out
         kind, sigma = int(self.kind[i]), float(self.sigma[i])
         offset = max(float(self.plen[i]) - sigma, 0.0) if kind != IDLE else 0.0
         zone, place, heading = int(self.zone[i]), self.place[i], int(self.heading[i])
-        if self.exit[i] >= 0:
+        if self.cut_at[i] >= 0:  # aborting: its route begins at its zone's centre, after the
+            offset, place = 1e6, Place.CENTRE  # way back (far beyond any braking distance)
+        elif self.exit[i] >= 0:
             out.append((int(self.exit[i]), float(self.need[i]) - sigma, "exit", 0))
             d = self._direction(zone, int(self.exit[i]))
             zone, place, heading = int(self.exit[i]), Place(opposite(d)), d
@@ -691,8 +691,12 @@ class Simulation:
         return True
 
     def _drop_from(self, i: int, where: str, k: int) -> None:
-        """Drop AGV i's plan from its k-th todo maneuver or k-th route entry on."""
-        if where == "todo":
+        """Drop AGV i's plan from its current maneuver's exit, its k-th todo maneuver or its
+        k-th route entry on."""
+        if where == "exit":
+            self._drop_from(i, "todo", 0)
+            self._unqueue(i, int(self.exit[i]))
+        elif where == "todo":
             todo = self.todo[i]
             while len(todo) > k:
                 _, _, e = todo.pop()
@@ -797,12 +801,12 @@ class Simulation:
         (its oldest places in their queues: a new route may have queued it there again) and
         of the one behind."""
         self.place[i] = Place.CENTRE
+        if self.behind[i] >= 0:  # first: its place there heads that queue
+            self._release(i)
         for v in self.kept[i]:
             if v != self.zone[i] and i in self.queue[v]:
                 self._unqueue(i, v, first=True)
         self.kept[i] = []
-        if self.behind[i] >= 0:
-            self._release(i)
         self.cut_at[i] = -1
         self.detouring[i] = False
         self.kind[i] = IDLE
@@ -859,6 +863,8 @@ class Simulation:
 
     def _advance(self, i: int) -> None:
         """AGV i finished its maneuver (or idles): take the next one from its route."""
+        if self.kind[i] == int(Kind.SPIN):  # it faces where it spun to: so must its reference
+            self.pyaw[i] = self.spin_to[i]
         if self.detouring[i]:
             if self.detour[i]:
                 self._detour_step(i)
