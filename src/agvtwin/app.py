@@ -33,6 +33,7 @@ from agvtwin.twin.runtime import Twin, TwinConfig, recalculation_interval
 from agvtwin.twin.services import (
     FaultDetector,
     Kpis,
+    OperatorScript,
     ProgressMonitor,
     ReserveCharging,
     Service,
@@ -90,6 +91,13 @@ def build(
         FaultDetector(t.faults.silent_after, t.faults.stuck_after, t.faults.tolerance),
         Kpis(),
     ]
+    if t.operator:
+        actions: list[tuple[float, str, tuple[int, int]]] = []
+        for a in t.operator:
+            zone = a.block if a.block is not None else a.unblock
+            assert zone is not None  # the scenario model checks one of the two is given
+            actions.append((a.at, "block" if a.block is not None else "unblock", zone))
+        services.append(OperatorScript(sorted(actions)))
     interval = t.recalculation
     if interval == "auto":
         free_m2 = floor.graph.n_free * floor.graph.geometry.zone_size**2

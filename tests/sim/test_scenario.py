@@ -83,3 +83,11 @@ def test_twin_settings_that_cannot_work_are_refused(tmp_path, twin, obstacles, m
     path.write_text(yaml.safe_dump({"twin": twin, "obstacles": obstacles}))
     with pytest.raises(ScenarioError, match=message):
         load_scenario(path)
+
+
+def test_an_operator_action_names_one_of_block_or_unblock(tmp_path) -> None:
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump({"twin": {"operator": [{"at": 5, "block": [1, 1],
+                                                           "unblock": [1, 1]}]}}))  # fmt: skip
+    with pytest.raises(ScenarioError, match="either block"):
+        load_scenario(path)

@@ -187,3 +187,16 @@ def test_what_a_silent_agv_did_reaches_the_twin_when_it_is_heard_again(tmp_path)
     delivered = sum(a.delivered for a in app.twin.snapshot.agvs.values())
     assert delivered == app.sim.metrics.missions_completed >= 2
     assert app.twin.rejected == 0
+
+
+def test_a_scenarios_operator_blocks_and_unblocks_zones_at_set_times(tmp_path) -> None:
+    operator = [{"at": 10, "block": [0, 4]}, {"at": 60, "unblock": [0, 4]}]
+    app = _app(_scenario(tmp_path, twin={"sensor": None, "operator": operator}), duration=80.0)
+    events = _events(app)
+    app.run()
+    kinds = [(type(e).__name__, e.t) for e in events if type(e).__name__.startswith("Zone")]
+    assert [k for k, _ in kinds] == ["ZoneBlocked", "ZoneUnblocked"]
+    assert 10.0 <= kinds[0][1] <= 10.5 and 60.0 <= kinds[1][1] <= 60.5
+    inside = [e for e in events if isinstance(e, StateReported) and e.zone == (0, 4)
+              and kinds[0][1] < e.t < kinds[1][1]]  # fmt: skip
+    assert inside == [] and app.twin.summary()["operator"] == {"actions": 2}

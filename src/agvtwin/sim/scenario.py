@@ -203,10 +203,25 @@ class InjectSpec(_Strict):
     kind: Literal["silent", "stall"] = "silent"
 
 
+class OperatorSpec(_Strict):
+    """An operator's action at ``at`` seconds: ``block`` or ``unblock`` a zone."""
+
+    at: Annotated[float, Field(ge=0)]
+    block: tuple[int, int] | None = None
+    unblock: tuple[int, int] | None = None
+
+    @model_validator(mode="after")
+    def _one(self) -> OperatorSpec:
+        if (self.block is None) == (self.unblock is None):
+            raise ValueError("give either block: [row, column] or unblock: [row, column]")
+        return self
+
+
 class TwinSpec(_Strict):
     """The digital twin: timing (``recalculation``: seconds between regenerations of the
     graph, or ``auto`` from the floor's size and how many AGVs and people move on it), the
-    AGVs' sensors, the services, and faults to inject into simulated AGVs."""
+    AGVs' sensors, the services, faults to inject into simulated AGVs, and an operator's
+    scripted block and unblock actions."""
 
     cycle: Annotated[float, Field(gt=0)] = 0.5
     recalculation: Annotated[float, Field(gt=0)] | Literal["auto"] = "auto"
@@ -217,6 +232,7 @@ class TwinSpec(_Strict):
     monitor: MonitorSpec = MonitorSpec()
     faults: FaultSpec = FaultSpec()
     inject: list[InjectSpec] = []
+    operator: list[OperatorSpec] = []
 
     @model_validator(mode="after")
     def _heard_often_enough(self) -> TwinSpec:

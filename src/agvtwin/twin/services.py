@@ -68,6 +68,14 @@ class TwinView(Protocol):
         """Apply, store and publish events."""
         ...
 
+    def block(self, zone: Zone) -> None:
+        """Close a zone to AGVs, as an operator does."""
+        ...
+
+    def unblock(self, zone: Zone) -> None:
+        """Open a zone an operator closed."""
+        ...
+
 
 class Service(Protocol):
     """An added-value service."""
@@ -434,6 +442,34 @@ class Kpis:
             },
             "congested_zones": [{"zone": list(z), "waiting_seconds": round(s, 1)} for z, s in top],
         }
+
+
+@dataclass
+class OperatorScript:
+    """An operator's actions at set times: ``(t, "block" | "unblock", zone)``, in time order
+    (a scenario's ``twin.operator``; the GUI will do the same live)."""
+
+    actions: list[tuple[float, str, Zone]]
+    period: float = 0.5
+    name: str = "operator"
+    done: int = 0
+
+    def step(self, twin: TwinView) -> None:
+        """Carry out the actions that are due."""
+        while self.done < len(self.actions) and self.actions[self.done][0] <= twin.snapshot.t:
+            _, what, zone = self.actions[self.done]
+            if what == "block":
+                twin.block(zone)
+            else:
+                twin.unblock(zone)
+            self.done += 1
+
+    def observe(self, events: list[Event]) -> None:
+        """Nothing to watch."""
+
+    def summary(self) -> dict[str, Any]:
+        """How many actions were carried out."""
+        return {"actions": self.done}
 
 
 def default_services() -> list[Service]:
