@@ -1,0 +1,234 @@
+"""The second control layer in the engine: missions to AGVs, the lifelong planner's steps
+onto routes and zone queues, parking, charging errands, the way each AGV is shown to take.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+
+import numpy as np
+
+from agvtwin.errors import ParameterError
+from agvtwin.planning.lattice import UNREACHABLE, bfs_distances
+from agvtwin.planning.lifelong import (
+    MOVE_WAIT,
+    EpibtPlanner,
+    Goals,
+    PaperPlanner,
+)
+from agvtwin.sim.missions import Mission
+from agvtwin.sim.state import (
+    ESCAPES,
+    PLAN_DEPTH,
+    PLAN_PERIOD,
+    STALL_STEPS,
+    Dwell,
+    EngineState,
+    Notice,
+)
+from agvtwin.sim.traffic import break_cycles
+
+
+class SecondLayer(EngineState):
+    """Missions, plans and zone queues of the engine's fleet (a mixin over its state)."""
+
+    def _make_planner(self) -> EpibtPlanner | PaperPlanner:
+        """A planner on :attr:`plan_lattice` (made anew when zones close or open)."""
+        options, n = self.options, self.n
+        if options.planner == "epibt":
+            # no clock (think=inf, 3 sweeps): the same plans on any machine
+            planner = EpibtPlanner(
+                self.plan_lattice, n, model="mapf", depth=PLAN_DEPTH, seed=options.seed,
+                tables=self.tables, think=math.inf, sweeps=3, acyclic=True,
+            )  # fmt: skip
+            planner.STALL = STALL_STEPS
+            planner.ESCAPES = ESCAPES
+            # waiting costs a real AGV nothing, a move back and forth a stop, a spin and a
+            # start: AGVs wait for their way to open instead of shuttling (unlike on LoRR)
+            planner.RESTLESS = False
+            return planner
+        return PaperPlanner(
+            self.plan_lattice, n, seed=options.seed, tables=self.tables, turning=False
+        )
+
+    def _plan_due(self) -> bool:
+        if self.t < self.next_plan:
+            return False
+        heading_somewhere = self.working | (self.park >= 0) & (self.park != self.front)
+        heading_somewhere |= (self.errand >= 0) & ~self.errand_planned
+        return bool((heading_somewhere & (self.pending <= 1)).any())
+
+    def _parking(self) -> None:
+        """Send each idle AGV to the nearest free parking zone: in the open, not a station,
+        and with no other AGV parked beside it, so that traffic can pass between parked AGVs
+        (an AGV left where it finished blocks the station, or seals an aisle). When every
+        such zone is taken, zones beside parked AGVs are used too."""
+        nbr = self.plan_lattice.nbr
+        for i in range(self.n):
+            if self.mission[i] is not None or self.errand[i] >= 0:
+                if self.park[i] >= 0:
+                    self.claimed.discard(int(self.park[i]))
+                    self.park[i] = -1
+                continue
+            if self.park[i] >= 0:
+                continue
+            free = self.can_park & ~self.blocked
+            taken = np.array(sorted(self.claimed), dtype=np.int64)
+            free[taken] = False
+            spaced = free.copy()
+            if taken.size:
+                beside = nbr[taken].ravel()
+                spaced[beside[beside >= 0]] = False
+            choice = spaced if spaced.any() else free
+            if not choice.any():
+                continue
+            here = int(self.front[i])
+            if choice[here]:
+                spot = here
+            else:
+                dist = bfs_distances(nbr, here).astype(np.int64)
+                dist = np.where(choice, dist, UNREACHABLE)
+                spot = int(np.argmin(dist))
+                if dist[spot] >= UNREACHABLE:
+                    continue
+            self.park[i] = spot
+            self.claimed.add(spot)
+
+    def _targets(self) -> Goals:
+        target = np.where(self.park >= 0, self.park, self.front).astype(np.int32)
+        after = np.full(self.n, -1, dtype=np.int32)
+        rest = np.zeros(self.n, dtype=np.int64)
+        errands = self.errand >= 0
+        target[errands] = self.errand[errands]
+        for i, m in enumerate(self.mission):
+            if m is None:
+                continue
+            origin, destination = self.stations[m.origin], self.stations[m.destination]
+            if self.phase[i] == 0:
+                target[i], after[i] = origin, destination
+                rest[i] = int(self.tables.row(destination)[origin])
+            else:
+                target[i] = destination
+        return Goals(target, after, rest)
+
+    def _plan(self) -> None:
+        t0 = time.perf_counter()
+        self._parking()
+        goals = self._targets()
+        heading = np.zeros(self.n, dtype=np.int64)
+        actions = self.planner.step(self.front, heading, goals)
+        nxt = self.front.copy()
+        moving = actions != MOVE_WAIT
+        nxt[moving] = self.lattice.nbr[self.front[moving], actions[moving]]
+        lagging = self.pending >= self.options.max_ahead  # they wait until they catch up
+        nxt[lagging] = self.front[lagging]
+        nxt = break_cycles(self.front, nxt)
+        for i in np.flatnonzero(nxt != self.front).tolist():
+            u = int(nxt[i])
+            self.route[i].append(u)
+            self.pending[i] += 1
+            self.queue[u].append(i)
+            if self.head[u] < 0:
+                self.head[u] = i
+            self.dirty[i] = True
+        self.front = nxt
+        arrived = (self.errand >= 0) & ~self.errand_planned & (self.front == self.errand)
+        for i in np.flatnonzero(arrived).tolist():
+            self.route[i].append(Dwell(float(self.charge_for[i]), -1, False, charge=True))
+            self.errand_planned[i] = True
+            self.dirty[i] = True
+        for i, m in enumerate(self.mission):
+            if m is not None and self.front[i] == goals.target[i]:
+                self.route[i].append(Dwell(self.options.dwell, m.id, bool(self.phase[i] == 1)))
+                self.dirty[i] = True
+                self.phase[i] += 1
+                if self.phase[i] == 2:
+                    self.mission[i] = None
+                    self.working[i] = False
+        to_go = self.tables.rows[self.tables.slots(goals.target), self.front]
+        nearer = (goals.target != self.aim) | (to_go < self.best)
+        self.aim = goals.target.astype(np.int64)
+        self.best = np.where(nearer, to_go, self.best)
+        self.nearer_at = np.where(nearer, self.t, self.nearer_at)
+        self.metrics.plan_steps += 1
+        self.metrics.plan_seconds += time.perf_counter() - t0
+        self.next_plan = self.t + PLAN_PERIOD * self.size / self.params.max_speed
+
+    def _dispatch(self) -> None:
+        while self.future and self.future[0].release <= self.t:
+            self.waiting.append(self.future.popleft())
+            self.metrics.missions_released += 1
+        free = np.flatnonzero(~self.working & (self.errand < 0) & ~self.reserved)
+        unserved: deque[Mission] = deque()  # no free AGV can reach their origin now
+        while self.waiting and free.size:
+            m = self.waiting.popleft()
+            row = self.tables.row(self.stations[m.origin])
+            k = int(np.argmin(row[self.front[free]]))  # the nearest free AGV (lowest index on ties)
+            best = int(free[k])
+            if row[self.front[best]] >= UNREACHABLE:
+                unserved.append(m)
+                continue
+            self.mission[best] = m
+            self.working[best] = True
+            self.nearer_at[best] = self.t
+            self.phase[best] = 0
+            self.notices.append(Notice(self.t, best, "assigned", m.id))
+            free = np.delete(free, k)
+        self.waiting.extendleft(reversed(unserved))  # in release order, first in line
+
+    def send_to_charger(self, i: int, station: str, until_wh: float, seconds: float) -> None:
+        """Send AGV i (without a mission) to charge at ``station`` until ``until_wh`` or for
+        at most ``seconds``; the second layer plans its way there.
+
+        Raises:
+            ParameterError: for an unknown station, or an AGV that has work.
+        """
+        if station not in self.stations:
+            raise ParameterError(f"unknown charging station {station!r}")
+        if self.mission[i] is not None or self.errand[i] >= 0:
+            raise ParameterError(f"AGV {i} has a mission or errand; send it to charge after it")
+        self.errand[i] = self.stations[station]
+        self.errand_name[i] = station
+        self.errand_planned[i] = False
+        self.charge_to[i], self.charge_for[i] = until_wh, seconds
+        if self.park[i] >= 0:
+            self.claimed.discard(int(self.park[i]))
+            self.park[i] = -1
+
+    def hold_back(self, i: int, held: bool) -> None:
+        """Give AGV i no new missions (``held``), or let it have them again."""
+        self.reserved[i] = held
+
+    def path_of(self, i: int) -> list[int]:
+        """AGV i's way as the twin shows it: the zones it is in and holds, its planned route,
+        then the shortest way on from there to its current target (vertex ids)."""
+        way = [int(self.zone[i])]
+        if self.exit[i] >= 0 and self.cut_at[i] < 0:
+            way.append(int(self.exit[i]))
+        way += [e for _, _, e in self.todo[i] if e >= 0]
+        way += [e for e in self.route[i] if isinstance(e, int)]
+        target = int(self._targets().target[i])
+        row = self.tables.row(target)
+        v, nbr = way[-1], self.plan_lattice.nbr
+        while row[v] > 0 and row[v] < UNREACHABLE and len(way) < 4 * self.lattice.n_vertices:
+            v = next(int(u) for u in nbr[v] if u >= 0 and row[u] == row[v] - 1)
+            way.append(v)
+        return way
+
+    def released(self, i: int) -> int:
+        """How many zones of AGV i's way ahead it holds (may drive into now)."""
+        way = self.path_of(i)[1:]
+        count = 0
+        for v in way:
+            if not self._holds(i, v):
+                break
+            count += 1
+        return count
+
+    def unstick(self, i: int) -> None:
+        """Have the next plan step start an escape (a complete plan, LaCAM, in a region) for
+        AGV i, as if it had been stuck for long (EPIBT only; the paper's planner has none)."""
+        if isinstance(self.planner, EpibtPlanner):
+            self.planner.still[i] = max(int(self.planner.still[i]), self.planner.STALL)
