@@ -91,3 +91,9 @@ def test_an_operator_action_names_one_of_block_or_unblock(tmp_path) -> None:
                                                            "unblock": [1, 1]}]}}))  # fmt: skip
     with pytest.raises(ScenarioError, match="either block"):
         load_scenario(path)
+
+
+def test_a_resized_fleet_takes_the_charges_in_turn() -> None:
+    path = find_scenario("factory-twin")
+    setup, _, _ = resolve(load_scenario(path), path.parent, agvs=10)
+    assert setup.charges == [0.17, 0.16, 0.19, 0.18, 0.7, 0.8, 0.6, 0.9, 0.17, 0.16]

@@ -392,8 +392,8 @@ def resolve(
     missions = listed_missions([(m.release, m.origin, m.destination) for m in missions] + listed)
     charge = scenario.fleet.charge
     charges = [float(c) for c in charge] if isinstance(charge, list) else [float(charge)] * count
-    if len(charges) != count:  # the fleet was resized: one share for all
-        charges = [min(charges)] * count
+    if len(charges) != count:  # the fleet was resized (--agvs): the list over again
+        charges = [charges[i % len(charges)] for i in range(count)]
     obstacles = scenario.obstacles
     world = None
     if obstacles.pallets or obstacles.walkers or scenario.twin.sensor is not None:
