@@ -12,13 +12,15 @@ from agvtwin.sim.engine import Simulation
 def report(sim: Simulation, wall_seconds: float) -> dict[str, object]:
     """The run's figures, as ``agvtwin simulate --out`` writes them."""
     m = sim.metrics
-    hours = sim.t / 3600.0
+    ran = sim.t - sim.options.start  # a run that goes on from a history counts from there
+    hours = ran / 3600.0
     rows, cols = sim.setup.graph.shape
-    share = sim.occupancy / max(sim.t, 1e-12)  # AGV-seconds per zone over the run's seconds
+    share = sim.occupancy / max(ran, 1e-12)  # AGV-seconds per zone over the run's seconds
     return {
-        "sim_seconds": round(sim.t, 6),
+        "sim_seconds": round(ran, 6),
+        "start_seconds": sim.options.start,
         "wall_seconds": wall_seconds,
-        "real_time_factor": sim.t / wall_seconds if wall_seconds > 0 else None,
+        "real_time_factor": ran / wall_seconds if wall_seconds > 0 else None,
         "agvs": sim.n,
         "planner": sim.options.planner,
         "seed": sim.options.seed,
@@ -67,7 +69,7 @@ def write_heatmap(sim: Simulation, path: str, title: str, zone_px: int = 16) -> 
     """Draw how long AGVs spent in each zone (the run's ``zone_occupancy``) as a PNG: white
     for never, through yellow to dark red for the busiest zone; walls grey; stations ringed."""
     rows, cols = sim.setup.graph.shape
-    share = (sim.occupancy / max(sim.t, 1e-12)).reshape(rows, cols)
+    share = (sim.occupancy / max(sim.t - sim.options.start, 1e-12)).reshape(rows, cols)
     top = max(float(share.max()), 1e-12)
     level = np.sqrt(share / top)  # square root: the quiet zones stay visible
     ramp = np.array([[255, 255, 255], [255, 220, 80], [230, 90, 30], [120, 0, 20]], np.float64)
