@@ -178,13 +178,9 @@ class Closures(EngineState):
         while todo:
             i = todo.pop()
             stay = int(self.front[i])
-            q = list(self.queue[stay])
-            if i not in q:
-                continue
-            after = [j for j in q[q.index(i) + 1 :] if j != i]
             only = np.zeros(self.lattice.n_vertices, dtype=np.bool_)
             only[stay] = True
-            for j in dict.fromkeys(after):
+            for j in self.reservations.after(i, stay):
                 if self._cut(j, only):
                     more.append(j)
                     todo.append(j)
@@ -217,17 +213,9 @@ class Closures(EngineState):
 
     def _unqueue(self, i: int, v: int, first: bool = False) -> None:
         """Take AGV i's last (or ``first``) place in zone v's queue."""
-        q = self.queue[v]
-        places = range(len(q)) if first else range(len(q) - 1, -1, -1)
-        for k in places:
-            if q[k] == i:
-                del q[k]
-                break
-        head = q[0] if q else -1
-        if head != self.head[v]:
-            self.head[v] = head
-            if head >= 0:
-                self.dirty[head] = True
+        head = self.reservations.withdraw(i, v, first)
+        if head >= 0:
+            self.dirty[head] = True
 
     def _start_detour(self, i: int) -> None:
         """AGV i stands short of a zone that was closed: spin to face its own zone's centre,
@@ -267,7 +255,7 @@ class Closures(EngineState):
         if self.behind[i] >= 0:  # first: its place there heads that queue
             self._release(i)
         for v in self.kept[i]:
-            if v != self.zone[i] and i in self.queue[v]:
+            if v != self.zone[i] and self.reservations.queued(i, v):
                 self._unqueue(i, v, first=True)
         self.kept[i] = []
         self.cut_at[i] = -1

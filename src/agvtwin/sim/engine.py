@@ -56,6 +56,7 @@ from agvtwin.planning.lifelong import (
 from agvtwin.sim.closures import Closures
 from agvtwin.sim.first_layer import FirstLayer
 from agvtwin.sim.missions import Mission
+from agvtwin.sim.reservations import Reservations
 from agvtwin.sim.second_layer import SecondLayer
 from agvtwin.sim.state import (
     DONE,
@@ -176,12 +177,11 @@ class Simulation(FirstLayer, SecondLayer, Closures):
         self.route: list[deque[int | Dwell]] = [deque() for _ in range(n)]
         self.todo: list[deque[tuple[Maneuver, int, int]]] = [deque() for _ in range(n)]
         self.pending = np.zeros(n, dtype=np.int64)  # zone entries on each route
-        self.queue: list[deque[int]] = [deque() for _ in range(self.lattice.n_vertices)]
+        self.reservations = Reservations(self.lattice.n_vertices)
+        self.queue, self.head = self.reservations.queue, self.reservations.head  # to read
         self.ids = np.arange(n)
-        self.head = np.full(self.lattice.n_vertices, -1, dtype=np.int64)  # queue[v][0], -1
         for i, v in enumerate(starts.tolist()):
-            self.queue[v].append(i)
-            self.head[v] = i
+            self.reservations.plan(i, v)
         self.zone = starts.astype(np.int64).copy()
         self.place = [Place.CENTRE] * n
         self.heading = np.array(setup.headings, dtype=np.int64)

@@ -138,17 +138,13 @@ class FirstLayer(EngineState):
             self.notices.append(Notice(self.t, i, "charged"))
 
     def _release(self, i: int) -> None:
-        v = int(self.behind[i])
-        q = self.queue[v]
-        assert q and q[0] == i, "a zone was released by an AGV that did not hold it"
-        q.popleft()
+        nxt = self.reservations.release(i, int(self.behind[i]))
         self.behind[i] = -1
-        self.head[v] = q[0] if q else -1
-        if q:
-            self.dirty[q[0]] = True
+        if nxt >= 0:
+            self.dirty[nxt] = True
 
     def _holds(self, i: int, v: int) -> bool:
-        return bool(self.head[v] == i and not self.blocked[v])
+        return self.reservations.holds(i, v) and not self.blocked[v]
 
     def _slow_for(self, i: int, ahead: float) -> bool:
         """Whether AGV i can slow down to a turn's speed ``ahead`` metres on (90-degree turns

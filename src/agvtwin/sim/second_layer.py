@@ -129,9 +129,7 @@ class SecondLayer(EngineState):
             u = int(nxt[i])
             self.route[i].append(u)
             self.pending[i] += 1
-            self.queue[u].append(i)
-            if self.head[u] < 0:
-                self.head[u] = i
+            self.reservations.plan(i, u)
             self.dirty[i] = True
         self.front = nxt
         arrived = (self.errand >= 0) & ~self.errand_planned & (self.front == self.errand)

@@ -24,6 +24,7 @@ from agvtwin.planning.lifelong import (
     PaperPlanner,
 )
 from agvtwin.sim.missions import Mission
+from agvtwin.sim.reservations import Reservations
 from agvtwin.sim.world import World
 
 SIM_PLANNERS = ("epibt", "paper")
@@ -254,7 +255,8 @@ class EngineState:
     route: list[deque[int | Dwell]]
     todo: list[deque[tuple[Maneuver, int, int]]]
     pending: NDArray[np.int64]
-    queue: list[deque[int]]
+    reservations: Reservations
+    queue: list[deque[int]]  # reservations.queue and .head, for reading
     ids: NDArray[np.int64]
     head: NDArray[np.int64]
     # the first layer: the current maneuver of each AGV
