@@ -10,13 +10,13 @@ charge it last reported, and the missions not yet delivered are still to do.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 from agvtwin.adapters.sim import InjectedFault, SimAdapter
 from agvtwin.floor.model import FloorModel
+from agvtwin.maneuver.trajectory import heading_of
 from agvtwin.sim.engine import Setup, SimOptions, Simulation
 from agvtwin.sim.scenario import Scenario, resolve
 from agvtwin.twin.events import (
@@ -168,7 +168,7 @@ def _resume(
         assert agv.zone is not None
         starts.append(agv.zone)
         yaw = agv.yaw - setup.graph.geometry.corner.yaw  # the zone grid's frame
-        headings.append(round(-yaw / (math.pi / 2)) % 4)
+        headings.append(heading_of(yaw))
         charges.append(agv.charge_wh / setup.params.battery_wh)
         odometers.append(agv.odometer_m)
     delivered = _delivered(history)

@@ -125,7 +125,7 @@ class SimAdapter:
             if v >= 0:
                 closed[v] = True
         replanned = [self._names[i] for i in sim.close_zones(closed)]
-        self._path_reports(sim.t)  # the new plans at once: the second layer made them now
+        self._path_reports(sim.t, sim.ways())  # the new plans at once: made just now
         return replanned
 
     def send_to_charger(self, agv: str, charger: str, until_wh: float, seconds: float) -> None:
@@ -182,25 +182,26 @@ class SimAdapter:
         x, y = sim.world(s.x, s.y)
         yaw = wrap(s.yaw + sim.setup.graph.geometry.corner.yaw)
         cols = sim.cols
+        ways = sim.ways()
         for i, name in enumerate(self._names):
             if self._silent(i, t):
                 continue
             a, b = divmod(int(sim.lattice.zone_of_vertex[sim.zone[i]]), cols)
             report = StateReported(
                 t, name, float(x[i]), float(y[i]), float(yaw[i]), float(s.v[i]),
-                float(s.charge_wh[i]), float(s.odometer[i]), (a, b), sim.released(i),
+                float(s.charge_wh[i]), float(s.odometer[i]), (a, b), sim.released(i, ways[i]),
             )  # fmt: skip
             self._outbox.append(report)
-        self._path_reports(t)
+        self._path_reports(t, ways)
         self._next_report = t + self.state_interval
 
-    def _path_reports(self, t: float) -> None:
+    def _path_reports(self, t: float, ways: list[list[int]]) -> None:
         """A :class:`PathPlanned` for each AGV whose way changed since the last one."""
         sim, cols = self.sim, self.sim.cols
         for i, name in enumerate(self._names):
             if self._silent(i, t):
                 continue
-            zones = sim.lattice.zone_of_vertex[np.array(sim.path_of(i))]
+            zones = sim.lattice.zone_of_vertex[np.array(ways[i])]
             path = tuple((int(z) // cols, int(z) % cols) for z in zones)
             if path != self._paths[i]:
                 self._paths[i] = path

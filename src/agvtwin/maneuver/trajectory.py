@@ -29,6 +29,12 @@ def yaw_of(heading: int) -> float:
     return float(wrap(-heading * math.pi / 2))
 
 
+def heading_of(yaw: float) -> int:
+    """The heading 0 E .. 3 N nearest a yaw (headings count clockwise); inverse of
+    :func:`yaw_of`."""
+    return round(-yaw / (math.pi / 2)) % 4
+
+
 def wrap(angle: NDArray[np.float64] | float) -> NDArray[np.float64]:
     """Angles wrapped into ``[-pi, pi)``."""
     return np.asarray((np.asarray(angle) + np.pi) % (2 * np.pi) - np.pi, dtype=np.float64)

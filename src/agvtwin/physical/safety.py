@@ -133,8 +133,7 @@ def _ahead(
     for i in range(x.size):
         if v[i] <= 1e-9 and commanded[i] <= 0.0:
             continue  # standing and staying: nothing to brake for
-        fast = max(v[i], min(commanded[i], v[i] + acceleration * dt))  # by the step's end
-        sweep = gap + fast * dt + fast * fast / (2 * brake)  # centre travel before standing
+        sweep = _sweep(v[i], commanded[i], gap, brake, acceleration, dt)
         k = bend[i]
         for gy in range(max(0, cy[i] - 1), min(h, cy[i] + 2)):
             for gx in range(max(0, cx[i] - 1), min(w, cx[i] + 2)):
@@ -167,8 +166,7 @@ def _ahead_of_discs(
     for i in range(x.size):
         if stop[i] or (v[i] <= 1e-9 and commanded[i] <= 0.0):
             continue
-        fast = max(v[i], min(commanded[i], v[i] + acceleration * dt))
-        sweep = gap + fast * dt + fast * fast / (2 * brake)
+        sweep = _sweep(v[i], commanded[i], gap, brake, acceleration, dt)
         for j in range(ox.size):
             dx, dy = ox[j] - x[i], oy[j] - y[i]
             if dx * dx + dy * dy > (sweep + radius + orad[j]) ** 2:
@@ -176,6 +174,16 @@ def _ahead_of_discs(
             if _in_sweep(dx, dy, yaw[i], bend[i], sweep, radius + orad[j]):
                 stop[i] = True
                 break
+
+
+@njit(cache=True)
+def _sweep(
+    v: float, commanded: float, gap: float, brake: float, acceleration: float, dt: float
+) -> float:
+    """Metres an AGV's centre travels before it can stand: this step at the speed it has by
+    the step's end, then its braking distance, plus the gap."""
+    fast = max(v, min(commanded, v + acceleration * dt))
+    return gap + fast * dt + fast * fast / (2 * brake)
 
 
 @njit(cache=True)

@@ -22,6 +22,10 @@ from numpy.typing import NDArray
 
 from agvtwin.errors import ParameterError
 
+SAMPLE = 0.5
+"""Cells between the samples along a beam (half a cell: no cell is jumped over diagonally by
+more than a corner). The twin's map fusion walks beams with the same samples."""
+
 
 @dataclass(frozen=True)
 class RangeScan:
@@ -124,7 +128,7 @@ def _cast(
     out: NDArray[np.float64],
 ) -> None:
     h, w = occupied.shape
-    step = 0.5  # half a cell per sample: no cell is jumped over diagonally by more than a corner
+    step = SAMPLE
     samples = int(reach / step)
     for i in range(row.size):
         for k in range(angles.size):

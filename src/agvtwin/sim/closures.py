@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 from agvtwin.maneuver.machine import STAY, Kind, Place, opposite, transition
 from agvtwin.maneuver.trajectory import (
+    heading_of,
     need_at,
     primitive,
     yaw_of,
@@ -229,7 +230,7 @@ class Closures(EngineState):
             steps.append((face, x, y, 0.0))
             steps.append((face, x, y, d))
             yaw = face
-        heading = round(-yaw / (math.pi / 2)) % 4  # headings count clockwise: 0 E, 1 S, ...
+        heading = heading_of(yaw)
         steps.append((yaw_of(heading), float(cx), float(cy), 0.0))
         self.heading[i] = heading
         self.detouring[i] = True

@@ -199,15 +199,18 @@ class SecondLayer(EngineState):
         """Give AGV i no new missions (``held``), or let it have them again."""
         self.reserved[i] = held
 
-    def path_of(self, i: int) -> list[int]:
-        """AGV i's way as the twin shows it: the zones it is in and holds, its planned route,
-        then the shortest way on from there to its current target (vertex ids)."""
+    def ways(self) -> list[list[int]]:
+        """Every AGV's way as the twin shows it: the zones it is in and holds, its planned
+        route, then the shortest way on from there to its current target (vertex ids)."""
+        targets = self._targets().target
+        return [self._way(i, int(targets[i])) for i in range(self.n)]
+
+    def _way(self, i: int, target: int) -> list[int]:
         way = [int(self.zone[i])]
         if self.exit[i] >= 0 and self.cut_at[i] < 0:
             way.append(int(self.exit[i]))
         way += [e for _, _, e in self.todo[i] if e >= 0]
         way += [e for e in self.route[i] if isinstance(e, int)]
-        target = int(self._targets().target[i])
         row = self.tables.row(target)
         v, nbr = way[-1], self.plan_lattice.nbr
         while row[v] > 0 and row[v] < UNREACHABLE and len(way) < 4 * self.lattice.n_vertices:
@@ -215,11 +218,11 @@ class SecondLayer(EngineState):
             way.append(v)
         return way
 
-    def released(self, i: int) -> int:
-        """How many zones of AGV i's way ahead it holds (may drive into now)."""
-        way = self.path_of(i)[1:]
+    def released(self, i: int, way: list[int]) -> int:
+        """How many zones of AGV i's ``way`` (from :meth:`ways`) ahead it holds: it may drive
+        into them now."""
         count = 0
-        for v in way:
+        for v in way[1:]:
             if not self._holds(i, v):
                 break
             count += 1

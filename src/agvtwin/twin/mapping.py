@@ -23,7 +23,7 @@ from agvtwin.floor.graph import FloorGraph
 from agvtwin.floor.grid import OccupancyGrid
 from agvtwin.floor.model import FloorModel
 from agvtwin.floor.zoning import zone_window
-from agvtwin.physical.sensor import RangeSensor, pixel_of
+from agvtwin.physical.sensor import SAMPLE, RangeSensor, pixel_of
 
 FORGET_AFTER = 30.0
 """Seconds an obstacle pixel stays in the latest map after it was last seen."""
@@ -134,13 +134,13 @@ def _fuse(
 ) -> int:
     h, w = seen.shape
     changes = 0
-    step = 0.5
+    step = SAMPLE
     for i in range(rows.size):
         for k in range(angles.size):
             a = yaw[i] + angles[k]
             dc, dr = np.cos(a) * step, -np.sin(a) * step
             hit = np.isfinite(ranges[i, k])
-            # the sample the beam ended on (physical.sensor samples every half pixel too)
+            # the sample the beam ended on (the sensor samples beams the same way)
             last = round(ranges[i, k] / step) if hit else int(reach / step)
             for s in range(int(first / step), last + 1):
                 r, c = rows[i] + dr * s, cols[i] + dc * s

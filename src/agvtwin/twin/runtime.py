@@ -253,8 +253,7 @@ class Twin:
             return
         base = self.floor.graph
         changed = tuple(base.zone(int(z)) for z in np.union1d(diff.blocked, diff.unblocked))
-        closed = tuple(base.zone(int(z)) for z in range(base.n_zones) if base.free.flat[z]
-                       and not new.free.flat[z])  # fmt: skip
+        closed = self._map_closed(new)
         newly = {base.zone(int(z)) for z in diff.blocked.tolist()}
         seen = min((first_seen(self.latest, z, now) for z in newly), default=now)
         seen = seen if math.isfinite(seen) else now
@@ -273,6 +272,12 @@ class Twin:
         self.record([MapUpdated(now, version, changed, closed, replanned)])
         self.record(self._adapter.poll())  # the new ways, planned at once
 
+    def _map_closed(self, graph: FloorGraph) -> tuple[Zone, ...]:
+        """The zones free in the floor model that ``graph`` closes, in zone order."""
+        base = self.floor.graph
+        shut = np.flatnonzero(base.free.ravel() & ~graph.free.ravel())
+        return tuple(base.zone(int(z)) for z in shut)
+
     def _fault_zones(self) -> set[Zone]:
         return {
             a.zone
@@ -283,13 +288,7 @@ class Twin:
     def _apply_closures(self, map_closed: set[Zone] | None = None) -> list[str]:
         """Tell the fleet the zones closed now: by the map, by operators, round faulty AGVs."""
         if map_closed is None:
-            map_closed = set(self._snapshot.closed) if self.latest is not None else set()
-            if self._graph is not self.floor.graph:
-                base = self.floor.graph
-                map_closed = {
-                    base.zone(int(z)) for z in range(base.n_zones)
-                    if base.free.flat[z] and not self._graph.free.flat[z]
-                }  # fmt: skip
+            map_closed = set(self._map_closed(self._graph))
         self._faults_closed = self._fault_zones()
         closed = map_closed | set(self._snapshot.blocked) | self._faults_closed
         if closed == self._closed:

@@ -169,7 +169,6 @@ class ReserveCharging:
     def step(self, twin: TwinView) -> None:
         """Hold back, send and release AGVs (see the class docstring)."""
         snap, params, now = twin.snapshot, twin.params, twin.snapshot.t
-        to_charger = self._to_charger(twin)
         needy: list[tuple[float, str]] = []
         for name in sorted(self.finished):  # charged: back to work
             self.finished.discard(name)
@@ -182,7 +181,7 @@ class ReserveCharging:
                 continue
             if agv.zone is None:
                 continue
-            metres = to_charger(agv.zone)
+            metres = self._to_charger(twin, agv.zone)
             need = self.reserve * params.battery_wh + trip_wh(params, metres, self.speed)
             need += trip_wh(params, self.mission_m, self.speed)
             if wh < need:
@@ -229,12 +228,10 @@ class ReserveCharging:
         d = float(rows[charger][graph.index(*zone)])
         return d * graph.geometry.zone_size if math.isfinite(d) else math.inf
 
-    def _to_charger(self, twin: TwinView) -> Any:
-        def nearest(zone: Zone) -> float:
-            best = min((self._metres(twin, c, zone) for c in twin.chargers), default=math.inf)
-            return best if math.isfinite(best) else 0.0
-
-        return nearest
+    def _to_charger(self, twin: TwinView, zone: Zone) -> float:
+        """Metres from a zone to the nearest charger (0 when none can be reached)."""
+        best = min((self._metres(twin, c, zone) for c in twin.chargers), default=math.inf)
+        return best if math.isfinite(best) else 0.0
 
     def _rows(self, twin: TwinView) -> dict[str, np.ndarray[Any, Any]]:
         version = twin.snapshot.map_version
