@@ -71,7 +71,8 @@ def build(
     setup, options, floor = resolve(scenario, base, agvs, duration, seed, planner)
     if record_every is not None:
         options = replace(options, record_every=record_every)
-    if history is not None and history.count() > 0:
+    stored = list(history.events()) if history is not None else []  # read once
+    if history is not None and stored:
         known = history.info().get("duration")
         if known is not None and known != options.duration:
             # the missions are drawn over the whole run: draw them as the history's run did,
@@ -79,7 +80,7 @@ def build(
             first, _, _ = resolve(scenario, base, agvs, float(known), seed, planner)
             kept = [m for m in first.missions if m.release < options.duration]
             setup = replace(setup, missions=kept)
-        setup, options = _resume(history, setup, options, scenario.name)
+        setup, options = _resume(history, stored, setup, options, scenario.name)
     sim = Simulation(setup, options)
     t = scenario.twin
     faults = [InjectedFault(f.agv, f.at, f.seconds, f.kind) for f in t.inject]
@@ -114,7 +115,7 @@ def build(
     if twin.resumed:
         twin.record(restart_events(twin.snapshot))
         for service in services:  # they start afresh: tell them what the history holds
-            service.observe(list(history.events()) if history is not None else [])
+            service.observe(stored)
     return App(scenario, floor, sim, adapter, twin, options)
 
 
@@ -135,9 +136,10 @@ def restart_events(snap: TwinSnapshot) -> list[Event]:
 
 
 def _resume(
-    history: History, setup: Setup, options: SimOptions, scenario_name: str
+    history: History, stored: list[Event], setup: Setup, options: SimOptions, scenario_name: str
 ) -> tuple[Setup, SimOptions]:
-    """The setup and options that go on from the twin in ``history``."""
+    """The setup and options that go on from the twin in ``history`` (its ``stored``
+    events)."""
     info = history.info()
     asked = {"scenario": scenario_name, "seed": options.seed}
     for key, value in asked.items():
@@ -147,7 +149,7 @@ def _resume(
                 f"has {value!r}; continue with the same (the missions depend on it) or use a "
                 "new database"
             )
-    snap = replay(history.events())
+    snap = replay(stored)
     if snap.t >= options.duration:
         raise HistoryError(
             f"{history.target}: the history already reaches {snap.t:g} s; to go on, give a "
@@ -171,7 +173,7 @@ def _resume(
         headings.append(heading_of(yaw))
         charges.append(agv.charge_wh / setup.params.battery_wh)
         odometers.append(agv.odometer_m)
-    delivered = _delivered(history)
+    delivered = {e.mission for e in stored if isinstance(e, MissionFinished)}
     missions = [
         replace(m, release=max(m.release, snap.t)) for m in setup.missions if m.id not in delivered
     ]
@@ -180,7 +182,3 @@ def _resume(
         odometers=odometers,
     )  # fmt: skip
     return setup, replace(options, start=snap.t)
-
-
-def _delivered(history: History) -> set[int]:
-    return {e.mission for e in history.events() if isinstance(e, MissionFinished)}

@@ -115,7 +115,7 @@ def test_an_agv_is_released_to_work_once_charged_even_within_one_period() -> Non
     assert twin.adapter.held["a"] is False and service.charges == 1 and service.sent == {}
 
 
-def test_a_charger_is_not_sent_an_agv_the_fleet_refuses_and_is_tried_again() -> None:
+def test_an_agv_the_fleet_refuses_to_send_keeps_no_charger() -> None:
     twin = _twin(0.0, _agv("a", 100.0))
 
     def busy(agv: str, charger: str, until_wh: float, seconds: float) -> None:
