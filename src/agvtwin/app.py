@@ -10,7 +10,7 @@ charge it last reported, and the missions not yet delivered are still to do.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -65,10 +65,12 @@ def build(
     planner: str | None = None,
     history: History | None = None,
     record_every: float | None = None,
+    layers: Sequence[str] | None = None,
+    latency: float | None = None,
 ) -> App:
     """Wire a scenario's run (see the module docstring); ``history`` may hold a run to go on
     with."""
-    setup, options, floor = resolve(scenario, base, agvs, duration, seed, planner)
+    setup, options, floor = resolve(scenario, base, agvs, duration, seed, planner, layers, latency)
     if record_every is not None:
         options = replace(options, record_every=record_every)
     stored = list(history.events()) if history is not None else []  # read once
@@ -111,6 +113,7 @@ def build(
         history.set_info(
             scenario=scenario.name, seed=options.seed, agvs=sim.n, duration=options.duration,
             battery_wh=setup.params.battery_wh, reserve=t.charging.reserve,
+            layers=list(options.link.layers), latency=options.link.latency,
         )  # fmt: skip
     if twin.resumed:
         twin.record(restart_events(twin.snapshot))

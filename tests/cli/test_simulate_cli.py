@@ -85,3 +85,23 @@ def test_replay_of_a_file_that_is_no_history_says_so_and_leaves_it_alone(
     with sqlite3.connect(other) as conn:
         tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master")}
     assert tables == {"orders"}
+
+
+def test_simulate_with_both_control_layers_in_the_twin_counts_the_trajectories_it_sends(
+    monkeypatch, capsys, tmp_path
+) -> None:
+    out = tmp_path / "m.json"
+    code, text, _ = run(
+        monkeypatch, capsys, "simulate", "--duration", "30", "--agvs", "3",
+        "--layers", "first,second", "--latency", "0.2", "--out", str(out),
+    )  # fmt: skip
+    assert code == 0 and "first+second in the twin" in text
+    link = json.loads(out.read_text())["link"]
+    assert link["layers_in_twin"] == ["first", "second"] and link["latency_seconds"] == 0.2
+    assert link["messages"]["trajectory"] > 0 and link["messages"]["pose"] == 3 * 300
+    assert "order" not in link["messages"]
+
+
+def test_simulate_refuses_the_first_layer_without_the_second(monkeypatch, capsys) -> None:
+    code, _, err = run(monkeypatch, capsys, "simulate", "--duration", "5", "--layers", "first")
+    assert code == 2 and "second layer always runs in the twin" in err and "Traceback" not in err

@@ -16,6 +16,7 @@ import pytest
 
 from agvtwin.physical import AgvParams
 from agvtwin.sim.engine import Setup, SimOptions, Simulation
+from agvtwin.sim.link import LinkOptions
 from agvtwin.sim.missions import listed_missions
 from tests.planning.conftest import floor
 from tests.sim.test_engine import _under
@@ -42,6 +43,7 @@ def _owed(sim: Simulation, i: int) -> Counter[int]:
     owed: Counter[int] = Counter([int(sim.zone[i])])
     if sim.behind[i] >= 0:
         owed[int(sim.behind[i])] += 1
+    owed.update(v for j, v in sim.link.in_flight if j == i)  # left, the twin not told yet
     if sim.cut_at[i] >= 0:
         owed.update(sim.kept[i])
     elif sim.exit[i] >= 0:
@@ -67,8 +69,20 @@ def _check(sim: Simulation) -> None:
         assert have[i] == _owed(sim, i), f"t={sim.t:.1f}: AGV {i} queued {have[i]}"
 
 
-@pytest.mark.parametrize("seed", [20, 117, 3, 8])
-def test_random_closings_keep_every_zone_promise_and_missions_go_on(seed: int) -> None:
+@pytest.mark.parametrize(
+    ("seed", "link"),
+    [
+        (20, LinkOptions()),
+        (117, LinkOptions()),
+        (3, LinkOptions()),
+        (8, LinkOptions()),
+        (5, LinkOptions(latency=0.5)),  # grants and releases on their way while zones close
+        (6, LinkOptions(("first", "second"), latency=0.3, feedback=0.5)),
+    ],
+)
+def test_random_closings_keep_every_zone_promise_and_missions_go_on(
+    seed: int, link: LinkOptions
+) -> None:
     rng = np.random.default_rng(seed)
     layout = _random_floor(rng)
     cells = [(a, b) for a, row in enumerate(layout) for b, c in enumerate(row) if c == "."]
@@ -81,7 +95,7 @@ def test_random_closings_keep_every_zone_promise_and_missions_go_on(seed: int) -
         [(float(t), "abcd"[a], "abcd"[b]) for t, (a, b) in zip(times, pairs, strict=True)]
     )
     setup = Setup(floor(layout), stations, starts, [0] * len(starts), AgvParams(), missions)
-    sim = Simulation(setup, SimOptions(duration=200.0, dwell=2.0, seed=seed))
+    sim = Simulation(setup, SimOptions(duration=200.0, dwell=2.0, seed=seed, link=link))
     n_v = sim.lattice.n_vertices
     closed = np.zeros(n_v, dtype=bool)
     next_change, done_at_open = float(rng.uniform(2, 10)), -1

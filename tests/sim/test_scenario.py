@@ -76,6 +76,9 @@ def test_an_unknown_scenario_name_lists_the_shipped_ones() -> None:
         ({"charging": {"reserve": 0.15, "target": 0.1}}, {}, "above reserve"),
         ({"state_interval": 5.0}, {}, "silent_after"),
         ({}, {"pallets": [{"zone": [1, 1], "appear": 100, "remove": 50}]}, "must come after"),
+        ({"layers": ["first"]}, {}, "second layer always runs in the twin"),
+        ({"layers": []}, {}, "cannot run in the twin"),
+        ({"link": {"latency": -1}}, {}, "latency"),
     ],
 )
 def test_twin_settings_that_cannot_work_are_refused(tmp_path, twin, obstacles, message) -> None:

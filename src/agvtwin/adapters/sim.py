@@ -13,7 +13,7 @@ resends its state), a *stalled* one stops moving.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -192,6 +192,7 @@ class SimAdapter:
                 float(s.charge_wh[i]), float(s.odometer[i]), (a, b), sim.released(i, ways[i]),
             )  # fmt: skip
             self._outbox.append(report)
+            sim.link.send("state", asdict(report))
         self._path_reports(t, ways)
         self._next_report = t + self.state_interval
 

@@ -75,6 +75,21 @@ def simulate_command(
             show_default=False,
         ),
     ] = None,
+    layers: Annotated[
+        str | None,
+        typer.Option(
+            help="Control layers in the twin: 'second' (the AGVs do their maneuvers on board) "
+            "or 'first,second' (the twin sends trajectories); default: the scenario's.",
+            show_default=False,
+        ),
+    ] = None,
+    latency: Annotated[
+        float | None,
+        typer.Option(
+            help="Seconds each message between twin and AGVs takes (default: the scenario's).",
+            show_default=False,
+        ),
+    ] = None,
 ) -> None:
     """Simulate the fleet on a scenario through its digital twin: planner, maneuvers, AGV
     physics, sensors, map updates and the twin's services together."""
@@ -84,6 +99,9 @@ def simulate_command(
         raise ParameterError(f"--agvs must be at least 1, got {agvs}")
     if planner is not None and planner not in SIM_PLANNERS:
         raise ParameterError(f"unknown --planner {planner!r}; choose {', '.join(SIM_PLANNERS)}")
+    if latency is not None and not 0 <= latency <= 10:
+        raise ParameterError(f"--latency must be between 0 and 10 seconds, got {latency}")
+    in_twin = None if layers is None else [x.strip() for x in layers.split(",") if x.strip()]
     if not record_every > 0:
         raise ParameterError(f"--record-every must be > 0 seconds, got {record_every}")
     for name, target in (("--out", out), ("--record", record), ("--heatmap", heatmap)):
@@ -95,7 +113,7 @@ def simulate_command(
     spec = load_scenario(path)
     history = History(db) if db is not None else None
     wired = build(spec, path.parent, agvs, duration, seed, planner, history,
-                  record_every if record is not None else None)  # fmt: skip
+                  record_every if record is not None else None, in_twin, latency)  # fmt: skip
     sim, twin, options = wired.sim, wired.twin, wired.options
     console = make_console()
     if twin.resumed:
@@ -166,6 +184,14 @@ def _print_summary(
         f"(recalculation every {twin['recalculation_seconds']:g} s)",
     )
     table.add_row("alarms, faults", f"{f['alarms']}, {twin['faults']['faults'] or 'none'}")
+    link = f["link"]
+    assert isinstance(link, dict)
+    table.add_row(
+        "link",
+        f"layers {'+'.join(link['layers_in_twin'])} in the twin, "
+        f"{link['latency_seconds']:g} s latency: {link['messages_down']} messages down, "
+        f"{link['messages_up']} up, {link['bytes_per_agv_second']:.0f} B/s per AGV",
+    )
     table.add_row(
         "speed",
         f"{f['wall_seconds']:.1f} s wall, {f['real_time_factor']:.0f}x real time",

@@ -68,6 +68,9 @@ class Closures(EngineState):
         self.metrics.replans += len(hit)
         for i in hit:
             self.notices.append(Notice(self.t, i, "replanned"))
+            if self.link.crosses("order"):  # an order update: the route as it is now
+                nodes = [self._zone_of(e) for e in self.route[i] if isinstance(e, int)]
+                self.link.send("order", {"agv": i, "cut": True, "nodes": nodes})
         self.dirty[:] = True
         return hit
 

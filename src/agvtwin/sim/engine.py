@@ -55,6 +55,7 @@ from agvtwin.planning.lifelong import (
 )
 from agvtwin.sim.closures import Closures
 from agvtwin.sim.first_layer import FirstLayer
+from agvtwin.sim.link import Link
 from agvtwin.sim.missions import Mission
 from agvtwin.sim.reservations import Reservations
 from agvtwin.sim.second_layer import SecondLayer
@@ -177,11 +178,17 @@ class Simulation(FirstLayer, SecondLayer, Closures):
         self.route: list[deque[int | Dwell]] = [deque() for _ in range(n)]
         self.todo: list[deque[tuple[Maneuver, int, int]]] = [deque() for _ in range(n)]
         self.pending = np.zeros(n, dtype=np.int64)  # zone entries on each route
-        self.reservations = Reservations(self.lattice.n_vertices)
+        self.t = options.start
+        self.reservations = Reservations(self.lattice.n_vertices, lambda: self.t)
         self.queue, self.head = self.reservations.queue, self.reservations.head  # to read
         self.ids = np.arange(n)
         for i, v in enumerate(starts.tolist()):
             self.reservations.plan(i, v)
+        self.reservations.since[:] = -np.inf  # each AGV knows the zone it starts in
+        self.reservations.granted.clear()
+        self.link = Link(options.link, options.start)
+        self.segments = [[] for _ in range(n)]
+        self.sent = [None] * n
         self.zone = starts.astype(np.int64).copy()
         self.place = [Place.CENTRE] * n
         self.heading = np.array(setup.headings, dtype=np.int64)
@@ -213,7 +220,6 @@ class Simulation(FirstLayer, SecondLayer, Closures):
         if self.truth is not None:
             self.truth.attach(self.lattice, self.size, self.cols)
         self.touching_obstacles = 0
-        self.t = options.start
         self.ticks = 0
         self.metrics = Metrics()
         self.last_progress = np.full(n, options.start)
@@ -229,14 +235,19 @@ class Simulation(FirstLayer, SecondLayer, Closures):
 
     def tick(self) -> None:
         """Advance the whole stack by one time step."""
+        self._messages()
         self._dispatch()
         if self._plan_due():
             self._plan()
         for i in np.flatnonzero(self.kind == IDLE).tolist():
             if self.route[i]:
                 self._advance(i)
+        self._messages()
+        first_in_twin = self.link.options.first_in_twin
         for i in np.flatnonzero(self.dirty).tolist():
             self._look(i)
+            if first_in_twin:
+                self._send_trajectory(i)
         self.dirty[:] = False
         dt = self.options.dt
         obstacles = None
@@ -249,6 +260,10 @@ class Simulation(FirstLayer, SecondLayer, Closures):
         # belt and braces: whatever the profile says, no AGV reaches into a zone it does not hold
         ahead = np.maximum(self.exit, 0)
         held = (self.head[ahead] == self.ids) & ~self.blocked[ahead]
+        if self.link.options.latency > 0:  # as the AGV knows it: the grant has arrived
+            seen = self.reservations.since[ahead] + self.link.options.latency <= self.t + 1e-9
+            held &= seen & np.array([(i, v) not in self.link.in_flight
+                                     for i, v in enumerate(ahead.tolist())])  # fmt: skip
         brake |= (self.exit >= 0) & ~held & (self.sigma >= self.need)
         aborting = (self.cut_at >= 0) & ~self.detouring
         brake |= aborting | self.frozen
@@ -278,6 +293,27 @@ class Simulation(FirstLayer, SecondLayer, Closures):
         dwelt = (self.kind == int(Kind.WAIT)) & ((self.until <= self.t + 1e-9) | full)
         for i in np.flatnonzero(done | spun | dwelt).tolist():
             self._advance(i)
+        self._messages()
+        if self.link.feedback_due(self.t):
+            st = self.state
+            x, y, yaw, v = (np.round(a, 3).tolist() for a in (st.x, st.y, st.yaw, st.v))
+            for i in range(self.n):
+                self.link.send("pose", {"agv": i, "t": round(self.t, 3), "x": x[i], "y": y[i],
+                                        "yaw": yaw[i], "v": v[i]})  # fmt: skip
+
+    def _messages(self) -> None:
+        """The link's side of the zone protocol: grants given since the last call are sent
+        (and looked at again when they arrive), releases that reached the twin are applied."""
+        link, r = self.link, self.reservations
+        for i, v in r.granted:
+            if link.crosses("grant"):
+                link.send("grant", {"agv": i, "zone": self._zone_of(v)})
+            link.granted(self.t, i)
+        r.granted.clear()
+        for i in link.seen(self.t):
+            self.dirty[i] = True
+        for i, v in link.arrived(self.t):
+            self._released(i, v)
 
     def _scan(self) -> None:
         """Every sensor period, each AGV scans the true floor (the twin fuses the scans)."""

@@ -138,13 +138,56 @@ class FirstLayer(EngineState):
             self.notices.append(Notice(self.t, i, "charged"))
 
     def _release(self, i: int) -> None:
-        nxt = self.reservations.release(i, int(self.behind[i]))
+        """AGV i's footprint has left the zone behind it: the twin's reservations learn it
+        now, or when the release has crossed the link (:meth:`Link.released`)."""
+        v = int(self.behind[i])
         self.behind[i] = -1
+        if self.link.crosses("left"):
+            self.link.send("left", {"agv": i, "zone": self._zone_of(v)})
+        if self.link.released(self.t, i, v):
+            self._released(i, v)
+
+    def _released(self, i: int, v: int) -> None:
+        """The twin releases zone v, which AGV i has left: the next AGV's turn. (A release
+        that was on its way finds AGV i's place withdrawn if its route was cut meanwhile.)"""
+        r = self.reservations
+        if r.holds(i, v):
+            nxt = r.release(i, v)
+        elif r.queued(i, v):
+            nxt = r.withdraw(i, v, first=True)
+        else:
+            return
         if nxt >= 0:
             self.dirty[nxt] = True
 
     def _holds(self, i: int, v: int) -> bool:
-        return self.reservations.holds(i, v) and not self.blocked[v]
+        """Whether AGV i may drive into zone v now, as the AGV knows it: the twin gave it
+        the zone at least the link's latency ago, the zone is open, and the AGV is not still
+        waiting for the twin to hear that it left the zone on an earlier visit."""
+        r = self.reservations
+        if not r.holds(i, v) or self.blocked[v]:
+            return False
+        latency = self.link.options.latency
+        if latency > 0 and r.since[v] + latency > self.t + 1e-9:
+            return False
+        return not (self.link.in_flight and (i, v) in self.link.in_flight)
+
+    def _send_trajectory(self, i: int) -> None:
+        """The first layer runs in the twin: send AGV i the trajectory it is to follow, its
+        current maneuver and those ahead up to its stop point with their speed limits, when
+        that changed."""
+        now = [
+            round(float(self.px[i]), 3), round(float(self.py[i]), 3),
+            round(float(self.pyaw[i]), 4), round(float(self.plen[i]), 3),
+            round(float(self.pcurv[i]), 4), round(float(min(self.limit[i], 99.0)), 3),
+        ]  # fmt: skip
+        message = {
+            "agv": i, "kind": int(self.kind[i]), "segments": [now, *self.segments[i]],
+            "stop": round(float(self.stop[i]), 3),
+        }  # fmt: skip
+        if message != self.sent[i]:
+            self.sent[i] = message
+            self.link.send("trajectory", message)
 
     def _slow_for(self, i: int, ahead: float) -> bool:
         """Whether AGV i can slow down to a turn's speed ``ahead`` metres on (90-degree turns
@@ -162,6 +205,7 @@ class FirstLayer(EngineState):
         the maneuvers ahead, from its maneuvers, route and the zones it holds."""
         self.cap_start[i] = 0.0
         self.cap_limit[i] = np.inf
+        self.segments[i] = []
         kind = int(self.kind[i])
         if kind in (IDLE, int(Kind.WAIT), int(Kind.SPIN)):
             self.stop[i] = 0.0
@@ -206,6 +250,11 @@ class FirstLayer(EngineState):
             self.cap_limit[i, k] = self._limit(p)
             if m.kind == Kind.STOP:  # the route may yet go on with a turn from here
                 self.cap_limit[i, k] = min(self.cap_limit[i, k], self.turn_entry)
+            if self.link.options.first_in_twin:  # the trajectory the twin sends
+                self.segments[i].append([
+                    round(p.x, 3), round(p.y, 3), round(p.yaw, 4), round(p.length, 3),
+                    round(p.curvature, 4), round(min(float(self.cap_limit[i, k]), 99.0), 3),
+                ])  # fmt: skip
             k += 1
             if m.kind == Kind.STOP or (m.kind in TURNS and not self._holds(i, exit_to)):
                 stop = offset + self.size / 2  # it will stop at the centre (see _expand)

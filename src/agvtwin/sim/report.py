@@ -43,6 +43,7 @@ def report(sim: Simulation, wall_seconds: float) -> dict[str, object]:
         "replans": m.replans,
         "plan_steps": m.plan_steps,
         "plan_seconds": m.plan_seconds,
+        "link": sim.link.traffic(ran, sim.n),
         "zone_occupancy": {
             "rows": rows,
             "cols": cols,

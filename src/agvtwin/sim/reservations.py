@@ -11,6 +11,7 @@ in VDA 5050 terms, the head of a queue is a node released to that AGV's order.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,17 +23,29 @@ class Reservations:
     Attributes:
         queue: per zone, the AGVs the plan sends there, in order (an AGV may appear twice).
         head: per zone, the AGV at the head of its queue, -1 for none (``queue[v][0]``).
+        since: per zone, the time its head last changed (by ``clock``): a grant travels to
+            the vehicle from then on (see :mod:`agvtwin.sim.link`).
+        granted: (AGV, zone) of every zone given to an AGV since the list was last emptied.
     """
 
-    def __init__(self, n_vertices: int) -> None:
+    def __init__(self, n_vertices: int, clock: Callable[[], float] = lambda: 0.0) -> None:
         self.queue: list[deque[int]] = [deque() for _ in range(n_vertices)]
         self.head: NDArray[np.int64] = np.full(n_vertices, -1, dtype=np.int64)
+        self.since: NDArray[np.float64] = np.full(n_vertices, -np.inf)
+        self.granted: list[tuple[int, int]] = []
+        self._clock = clock
+
+    def _head(self, v: int, i: int) -> None:
+        self.head[v] = i
+        self.since[v] = self._clock()
+        if i >= 0:
+            self.granted.append((i, v))
 
     def plan(self, i: int, v: int) -> None:
         """The plan sends AGV i into zone v after those queued there already."""
         self.queue[v].append(i)
         if self.head[v] < 0:
-            self.head[v] = i
+            self._head(v, i)
 
     def holds(self, i: int, v: int) -> bool:
         """Whether zone v is AGV i's to enter now."""
@@ -44,7 +57,7 @@ class Reservations:
         q = self.queue[v]
         assert q and q[0] == i, "a zone was released by an AGV that did not hold it"
         q.popleft()
-        self.head[v] = q[0] if q else -1
+        self._head(v, q[0] if q else -1)
         return int(self.head[v])
 
     def withdraw(self, i: int, v: int, first: bool = False) -> int:
@@ -59,7 +72,7 @@ class Reservations:
         head = q[0] if q else -1
         if head == self.head[v]:
             return -1
-        self.head[v] = head
+        self._head(v, head)
         return head
 
     def queued(self, i: int, v: int) -> bool:

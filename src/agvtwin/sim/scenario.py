@@ -22,6 +22,7 @@ duration: 3600
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import fields
 from importlib import resources
 from pathlib import Path
@@ -37,6 +38,7 @@ from agvtwin.floor.model import FloorModel, FloorOptions, load_floor
 from agvtwin.physical.model import AgvParams
 from agvtwin.physical.sensor import RangeSensor
 from agvtwin.sim.engine import SIM_PLANNERS, Setup, SimOptions
+from agvtwin.sim.link import LinkOptions
 from agvtwin.sim.missions import listed_missions, matrix_missions
 from agvtwin.sim.world import Pallet, Walker, World
 
@@ -217,12 +219,25 @@ class OperatorSpec(_Strict):
         return self
 
 
+class LinkSpec(_Strict):
+    """The link between twin and vehicles (see :mod:`agvtwin.sim.link`): ``latency``
+    seconds one way, and ``feedback`` seconds between pose reports when the twin runs the
+    first layer."""
+
+    latency: Annotated[float, Field(ge=0, le=10)] = 0.0
+    feedback: Annotated[float, Field(gt=0, le=10)] = 0.1
+
+
 class TwinSpec(_Strict):
     """The digital twin: timing (``recalculation``: seconds between regenerations of the
     graph, or ``auto`` from the floor's size and how many AGVs and people move on it), the
-    AGVs' sensors, the services, faults to inject into simulated AGVs, and an operator's
-    scripted block and unblock actions."""
+    AGVs' sensors, the services, faults to inject into simulated AGVs, an operator's
+    scripted block and unblock actions, and which control layers run in the twin
+    (``layers``: ``[second]``, the AGVs do their maneuvers on board, or ``[first, second]``,
+    the twin sends trajectories) with the ``link`` to the vehicles."""
 
+    layers: list[Literal["first", "second"]] = ["second"]
+    link: LinkSpec = LinkSpec()
     cycle: Annotated[float, Field(gt=0)] = 0.5
     recalculation: Annotated[float, Field(gt=0)] | Literal["auto"] = "auto"
     forget_after: Annotated[float, Field(gt=0)] = 30.0
@@ -233,6 +248,16 @@ class TwinSpec(_Strict):
     faults: FaultSpec = FaultSpec()
     inject: list[InjectSpec] = []
     operator: list[OperatorSpec] = []
+
+    @model_validator(mode="after")
+    def _second_in_twin(self) -> TwinSpec:
+        if sorted(set(self.layers)) not in (["second"], ["first", "second"]):
+            raise ValueError(
+                f"layers {self.layers} cannot run in the twin: give [second] (the AGVs do "
+                "their maneuvers on board) or [first, second] (the twin sends trajectories); "
+                "the second layer always runs in the twin, it plans for the whole fleet"
+            )
+        return self
 
     @model_validator(mode="after")
     def _heard_often_enough(self) -> TwinSpec:
@@ -352,9 +377,12 @@ def resolve(
     duration: float | None = None,
     seed: int | None = None,
     planner: str | None = None,
+    layers: Sequence[str] | None = None,
+    latency: float | None = None,
 ) -> tuple[Setup, SimOptions, FloorModel]:
     """The engine's setup and options for a scenario (maps relative to ``base``), with
-    command-line overrides of the fleet size, duration, seed and planner."""
+    command-line overrides of the fleet size, duration, seed, planner, the control layers in
+    the twin and the link's latency."""
     f = scenario.floor
     floor = load_floor(
         map_path(scenario, base),
@@ -410,9 +438,15 @@ def resolve(
         graph, stations, starts, [HEADINGS[scenario.fleet.heading]] * count, params, missions,
         charges, world, sensor,
     )  # fmt: skip
+    link = scenario.twin.link
+    link_options = LinkOptions(
+        tuple(scenario.twin.layers if layers is None else layers),
+        link.latency if latency is None else latency, link.feedback,
+    )  # fmt: skip
     options = SimOptions(
         dt=scenario.dt, duration=duration, dwell=scenario.missions.dwell,
         deadlock_after=scenario.deadlock_after, planner=planner or scenario.planner, seed=seed,
+        link=link_options,
     )  # fmt: skip
     return setup, options, floor
 

@@ -125,22 +125,26 @@ class SecondLayer(EngineState):
         lagging = self.pending >= self.options.max_ahead  # they wait until they catch up
         nxt[lagging] = self.front[lagging]
         nxt = break_cycles(self.front, nxt)
+        orders: dict[int, list[object]] = {}  # what each AGV's route gets, as an order says it
         for i in np.flatnonzero(nxt != self.front).tolist():
             u = int(nxt[i])
             self.route[i].append(u)
             self.pending[i] += 1
             self.reservations.plan(i, u)
             self.dirty[i] = True
+            orders.setdefault(i, []).append(self._zone_of(u))
         self.front = nxt
         arrived = (self.errand >= 0) & ~self.errand_planned & (self.front == self.errand)
         for i in np.flatnonzero(arrived).tolist():
             self.route[i].append(Dwell(float(self.charge_for[i]), -1, False, charge=True))
             self.errand_planned[i] = True
             self.dirty[i] = True
+            orders.setdefault(i, []).append({"charge": self.errand_name[i]})
         for i, m in enumerate(self.mission):
             if m is not None and self.front[i] == goals.target[i]:
                 self.route[i].append(Dwell(self.options.dwell, m.id, bool(self.phase[i] == 1)))
                 self.dirty[i] = True
+                orders.setdefault(i, []).append({"mission": m.id, "dwell": self.options.dwell})
                 self.phase[i] += 1
                 if self.phase[i] == 2:
                     self.mission[i] = None
@@ -150,6 +154,9 @@ class SecondLayer(EngineState):
         self.aim = goals.target.astype(np.int64)
         self.best = np.where(nearer, to_go, self.best)
         self.nearer_at = np.where(nearer, self.t, self.nearer_at)
+        if self.link.crosses("order"):
+            for i, nodes in orders.items():
+                self.link.send("order", {"agv": i, "nodes": nodes})
         self.metrics.plan_steps += 1
         self.metrics.plan_seconds += time.perf_counter() - t0
         self.next_plan = self.t + PLAN_PERIOD * self.size / self.params.max_speed

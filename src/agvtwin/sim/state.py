@@ -23,6 +23,7 @@ from agvtwin.planning.lifelong import (
     Goals,
     PaperPlanner,
 )
+from agvtwin.sim.link import Link, LinkOptions
 from agvtwin.sim.missions import Mission
 from agvtwin.sim.reservations import Reservations
 from agvtwin.sim.world import World
@@ -92,6 +93,7 @@ class SimOptions:
         seed: seed of the planner.
         max_ahead: zones the planned positions may run ahead of an AGV.
         start: the clock at the start (a run that goes on from an earlier one).
+        link: which control layers run in the twin, and the link to the vehicles.
     """
 
     dt: float = 0.1
@@ -103,6 +105,7 @@ class SimOptions:
     seed: int = 0
     max_ahead: int = 6
     start: float = 0.0
+    link: LinkOptions = field(default_factory=LinkOptions)
 
     def __post_init__(self) -> None:
         if not 0 < self.dt <= MAX_DT:
@@ -256,6 +259,9 @@ class EngineState:
     todo: list[deque[tuple[Maneuver, int, int]]]
     pending: NDArray[np.int64]
     reservations: Reservations
+    link: Link
+    segments: list[list[list[float]]]  # each AGV's maneuvers ahead, as its trajectory
+    sent: list[object]  # the trajectory last sent to each AGV
     queue: list[deque[int]]  # reservations.queue and .head, for reading
     ids: NDArray[np.int64]
     head: NDArray[np.int64]
@@ -315,6 +321,11 @@ class EngineState:
         """Grid-frame centres of vertices."""
         a, b = np.divmod(self.lattice.zone_of_vertex[np.asarray(vertices)], self.cols)
         return (b + 0.5) * self.size, -(a + 0.5) * self.size
+
+    def _zone_of(self, v: int) -> list[int]:
+        """Zone ``[row, column]`` of vertex v (as messages name it)."""
+        a, b = divmod(int(self.lattice.zone_of_vertex[v]), self.cols)
+        return [a, b]
 
     def _direction(self, v: int, u: int) -> int:
         return int(np.flatnonzero(self.lattice.nbr[v] == u)[0])
