@@ -43,7 +43,8 @@ def _owed(sim: Simulation, i: int) -> Counter[int]:
     owed: Counter[int] = Counter([int(sim.zone[i])])
     if sim.behind[i] >= 0:
         owed[int(sim.behind[i])] += 1
-    owed.update(v for j, v in sim.link.in_flight if j == i)  # left, the twin not told yet
+    # left (or kept while braking), the twin not told yet: one place for each such release
+    owed.update({v: k for (j, v), k in sim.link.in_flight.items() if j == i})
     if sim.cut_at[i] >= 0:
         owed.update(sim.kept[i])
     elif sim.exit[i] >= 0:
@@ -78,6 +79,10 @@ def _check(sim: Simulation) -> None:
         (8, LinkOptions()),
         (5, LinkOptions(latency=0.5)),  # grants and releases on their way while zones close
         (6, LinkOptions(("first", "second"), latency=0.3, feedback=0.5)),
+        # slow enough for AGVs to come back to zones before the twin heard they left them
+        (29, LinkOptions(latency=3.0)),
+        (17, LinkOptions(latency=8.0)),
+        (20, LinkOptions(("first", "second"), latency=8.0, feedback=0.5)),
     ],
 )
 def test_random_closings_keep_every_zone_promise_and_missions_go_on(

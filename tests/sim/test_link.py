@@ -22,6 +22,8 @@ def test_only_the_second_layer_or_both_may_run_in_the_twin() -> None:
             LinkOptions(layers)
     with pytest.raises(ParameterError, match="latency"):
         LinkOptions(latency=-0.1)
+    with pytest.raises(ParameterError, match="whole number of time steps"):
+        SimOptions(link=LinkOptions(feedback=0.25))
 
 
 def test_a_release_reaches_the_twin_after_the_latency_and_is_not_the_agvs_meanwhile() -> None:
@@ -85,15 +87,21 @@ def test_a_slow_link_costs_time_never_safety(layers) -> None:
     slow = _simulation(LinkOptions(layers, latency=latency, feedback=0.5))
     free = slow.setup.graph.free
     r = slow.params.footprint_radius
+    dt = slow.options.dt
     releases_on_their_way = 0
-    while slow.ticks < round(slow.options.duration / slow.options.dt):
+    heads = slow.head.copy()
+    given = np.full(heads.size, -np.inf)  # when this test saw each zone given to its AGV
+    while slow.ticks < round(slow.options.duration / dt):
         slow.tick()
+        changed = slow.head != heads
+        given[changed] = slow.t - dt  # at the earliest: during this tick
+        heads = slow.head.copy()
         releases_on_their_way = max(releases_on_their_way, len(slow.link.in_flight))
         for i in range(slow.n):
             for a, b in _under(slow.state.x[i], slow.state.y[i], r, free.shape):
                 v = slow.lattice.vertex_of_zone[a * free.shape[1] + b]
                 assert slow.head[v] == i, f"AGV {i} in {(a, b)} unheld at {slow.t:.1f} s"
-                seen = slow.reservations.since[v] + latency <= slow.t + 1e-9
+                seen = given[v] + latency <= slow.t + 1e-9
                 assert seen, f"AGV {i} entered {(a, b)} before its grant arrived"
         assert contacts(slow.state, slow.params) == 0
     fast = _simulation(LinkOptions(layers))

@@ -31,6 +31,7 @@ from agvtwin.twin.events import (
     StateReported,
     Zone,
 )
+from agvtwin.twin.vehicles import MissionInfo, Pose
 
 FAULT_KINDS = ("silent", "stall")
 
@@ -80,6 +81,8 @@ class SimAdapter:
         self._outbox: list[Event] = []
         self._paths: list[tuple[Zone, ...]] = [() for _ in range(sim.n)]
         self._held: list[list[Event]] = [[] for _ in range(sim.n)]
+        self._paused: set[int] = set()
+        self._carried: dict[int, tuple[str, float | None]] = {}  # mission -> AGV, delivered
         self._report()
 
     @property
@@ -99,6 +102,7 @@ class SimAdapter:
             stalled = [f.agv for f in self.faults if f.kind == "stall" and f.active(sim.t)]
             sim.frozen[:] = False
             sim.frozen[stalled] = True
+            sim.frozen[sorted(self._paused)] = True
             sim.tick()
             self._notices()
             if sim.t + 1e-9 >= self._next_report:
@@ -140,6 +144,51 @@ class SimAdapter:
         """An escape for this AGV at the next plan step."""
         self.sim.unstick(self._agv(agv))
 
+    def pause(self, agv: str, paused: bool) -> None:
+        """Stop an AGV where it is (it brakes), or let it go on."""
+        i = self._agv(agv)
+        if paused:
+            self._paused.add(i)
+        else:
+            self._paused.discard(i)
+
+    def add_mission(self, origin: str, destination: str) -> int:
+        """A new mission, released now."""
+        return self.sim.add_mission(origin, destination).id
+
+    def missions(self) -> list[MissionInfo]:
+        """The missions released so far."""
+        sim, out = self.sim, []
+        for m in sorted(sim.by_id.values(), key=lambda m: (m.release, m.id)):
+            if m.release > sim.t + 1e-9:
+                continue
+            agv, done = self._carried.get(m.id, (None, None))
+            status = "waiting" if agv is None else "assigned" if done is None else "delivered"
+            out.append(MissionInfo(m.id, m.origin, m.destination, m.release, status, agv, done))
+        return out
+
+    def poses(self) -> list[Pose]:
+        """Every AGV's pose now, in the world frame."""
+        sim = self.sim
+        s = sim.state
+        x, y = sim.world(s.x, s.y)
+        yaw = wrap(s.yaw + sim.setup.graph.geometry.corner.yaw)
+        return [
+            Pose(name, float(x[i]), float(y[i]), float(yaw[i]), float(s.v[i]))
+            for i, name in enumerate(self._names)
+        ]
+
+    def waiting(self) -> list[tuple[str, Zone, Zone]]:
+        """The paper planner's waiting AGVs, waiting zones and collision areas."""
+        sim = self.sim
+        waits = getattr(sim.planner, "waits", {})
+        zone = sim.lattice.zone_of_vertex
+        cols = sim.cols
+        return [
+            (self._names[i], divmod(int(zone[w]), cols), divmod(int(zone[c]), cols))
+            for i, (w, c) in sorted(waits.items())
+        ]
+
     def _agv(self, name: str) -> int:
         if name not in self._index:
             raise ParameterError(f"unknown AGV {name!r}; the fleet is {', '.join(self._names)}")
@@ -164,8 +213,10 @@ class SimAdapter:
     def _event(self, n: Notice) -> Event | None:
         name = self._names[n.agv]
         if n.what == "assigned":
+            self._carried[int(n.value or 0)] = (name, None)
             return MissionAssigned(n.t, name, int(n.value or 0))
         if n.what == "delivered":
+            self._carried[int(n.value or 0)] = (name, n.t)
             return MissionFinished(n.t, name, int(n.value or 0))
         if n.what == "charging":
             return ChargingStarted(n.t, name, str(n.value))

@@ -10,7 +10,7 @@ import sys
 
 import typer
 
-from agvtwin.cli import bench, floor, lorr, plan, replay, simulate, uml
+from agvtwin.cli import bench, floor, lorr, plan, render, replay, serve, simulate, uml
 from agvtwin.errors import AgvtwinError
 
 app = typer.Typer(
@@ -27,6 +27,8 @@ app.command(name="lorr")(lorr.lorr_command)
 app.command(name="simulate")(simulate.simulate_command)
 app.command(name="scenarios")(simulate.scenarios_command)
 app.command(name="replay")(replay.replay_command)
+app.command(name="serve")(serve.serve_command)
+app.command(name="render")(render.render_command)
 app.command(name="uml")(uml.uml_command)
 app.add_typer(bench.app, name="bench")
 

@@ -318,3 +318,48 @@ def sim_bench(
     if out is not None:
         write_rows(out, bench_sim.as_dicts(runs), dict(machine_info()))
         console.print(f"written {out}")
+
+
+@app.command("gui")
+def gui_bench(
+    agvs: Annotated[str, typer.Option(help="Comma-separated fleet sizes.")] = "50,500",
+    seconds: Annotated[float, typer.Option(help="Seconds to watch the page per fleet.")] = 10.0,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            help="Also write the figures: .json (with the machine) or .csv.", show_default=False
+        ),
+    ] = None,
+) -> None:
+    """Frames per second of the page in headless Chromium with a live fleet (goal: 60 with
+    500 AGVs), the time each drawing takes, and the stream's rate and size."""
+    from agvtwin.bench import gui as bench_gui
+
+    try:
+        sizes = [int(a) for a in agvs.split(",") if a.strip()]
+    except ValueError as exc:
+        raise ParameterError(
+            f"--agvs takes whole numbers separated by commas, got {agvs!r}"
+        ) from exc
+    if not sizes or min(sizes) < 1 or not seconds > 0:
+        raise ParameterError("--agvs needs fleet sizes of at least 1 and --seconds > 0")
+    console = make_console()
+    console.print(f"machine: {describe_machine()}")
+    rows = []
+    for n in sizes:
+        console.print(f"{n} AGVs: serving, opening the page, watching for {seconds:g} s ...")
+        rows.append(bench_gui.measure(n, seconds))
+    table = Table(title="agvtwin bench gui (headless Chromium, software rendering; goal: 60 fps "
+                        "with 500 AGVs)")  # fmt: skip
+    heads = ("AGVs", "fps", "frame p95 ms", "draw mean ms", "draw p95 ms", "stream Hz",
+             "kB per frame", "twin x real time")  # fmt: skip
+    for col in heads:
+        table.add_column(col, justify="right")
+    for r in rows:
+        table.add_row(*(str(r[k]) for k in ("agvs", "fps", "frame_ms_p95", "draw_ms_mean",
+                                            "draw_ms_p95", "stream_hz", "stream_kb_per_frame",
+                                            "twin_speed")))  # fmt: skip
+    console.print(table)
+    if out is not None:
+        write_rows(out, rows, dict(machine_info()))
+        console.print(f"written {out}")

@@ -39,9 +39,12 @@ _STATE_GREY = np.array([250, 25, 160], dtype=np.uint8)  # free, occupied, unknow
 _TITLE_HEIGHT = 22
 
 
-def render_floor(model: FloorModel, max_side: int = MAX_SIDE) -> Image.Image:
+def render_floor(model: FloorModel, max_side: int = MAX_SIDE, plain: bool = False) -> Image.Image:
     """An RGB picture of the map with the zone grid drawn over it, at most ``max_side`` pixels
-    wide or high (plus the title line); big grids get less than one pixel per zone."""
+    wide or high (plus the title line); big grids get less than one pixel per zone. ``plain``
+    leaves out the tints, the grid lines and the title (the GUI draws its own over it): zone
+    ``(a, b)`` then begins at pixel ``((b + MARGIN_ZONES) * s, (a + MARGIN_ZONES) * s)``, with
+    ``s`` the picture's width over ``cols + 2 * MARGIN_ZONES``."""
     n, m = model.graph.shape
     pad = MARGIN_ZONES
     scale = min(48.0, max_side / (max(n, m) + 2 * pad))  # output pixels per zone
@@ -67,11 +70,13 @@ def render_floor(model: FloorModel, max_side: int = MAX_SIDE) -> Image.Image:
     states[~inside] = PixelState.UNKNOWN
     base = np.repeat(_STATE_GREY[states][..., None], 3, axis=2).astype(np.float32)
     tint, alpha = _zone_tint(model)
+    if plain:
+        alpha = np.zeros_like(alpha)
     zr = np.minimum(zone_r.astype(np.int64), n + 2 * pad - 1)[:, None]
     zc = np.minimum(zone_c.astype(np.int64), m + 2 * pad - 1)[None, :]
     picture = base * (1 - alpha[zr, zc][..., None]) + tint[zr, zc] * alpha[zr, zc][..., None]
     step = int(scale)
-    if scale >= 6:  # grid lines on the zone borders, not in the margin
+    if scale >= 6 and not plain:  # grid lines on the zone borders, not in the margin
         body_r = slice(pad * step, (pad + n) * step)
         body_c = slice(pad * step, (pad + m) * step)
         for line in range(pad * step, (pad + n) * step + 1, step):
@@ -79,7 +84,7 @@ def render_floor(model: FloorModel, max_side: int = MAX_SIDE) -> Image.Image:
         for line in range(pad * step, (pad + m) * step + 1, step):
             picture[body_r, min(line, picture.shape[1] - 1)] = 90
     body = Image.fromarray(picture.clip(0, 255).astype(np.uint8), mode="RGB")
-    return _with_title(body, _title(model))
+    return body if plain else _with_title(body, _title(model))
 
 
 def _zone_tint(model: FloorModel) -> tuple[NDArray[np.float32], NDArray[np.float32]]:

@@ -446,6 +446,9 @@ class PaperPlanner:
         self.detour: dict[int, tuple[int, NDArray[np.int32]]] = {}  # agent -> (target, row)
         self.cycles: set[frozenset[int]] = set()
         self.deadlocks = self.escapes = 0
+        self.waits: dict[int, tuple[int, int]] = {}
+        """The waiting strategy now (for the GUI): each waiting AGV's waiting zone and the
+        collision area it waits for (the zone it wants, taken), as vertices."""
 
     def step(
         self,
@@ -493,6 +496,7 @@ class PaperPlanner:
             actions = to_moves(nbr, vertices, nxt)
             stuck = (actions == MOVE_WAIT) & (want != vertices)
         self.waited = np.where(stuck, self.waited + 1, 0)
+        self.waits = {i: (int(vertices[i]), int(want[i])) for i in np.flatnonzero(stuck).tolist()}
         self._count_cycles(np.where(stuck, blocker, -1))
         for i in np.flatnonzero(self.waited >= self.PATIENCE).tolist():
             blocked = np.zeros(self.lattice.n_vertices, dtype=np.bool_)

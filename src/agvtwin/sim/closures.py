@@ -133,13 +133,14 @@ class Closures(EngineState):
         if hit is None:
             return False
         v = float(self.state.v[i])
-        planned = v * v / (2 * BRAKING * self.params.acceleration)
+        unaware = v * self.link.options.latency  # driven on before the AGV hears of the cut
+        planned = v * v / (2 * BRAKING * self.params.acceleration) + unaware
         if hit[2] != "exit" and hit[1] > planned + CUT_MARGIN:
             self._drop_from(i, hit[2], hit[3])
             kept = [c[0] for c in chain[: chain.index(hit)]]
             self.front[i] = kept[-1] if kept else self.zone[i]
             return True
-        hard = v * v / (2 * self.params.brake_deceleration) + CUT_MARGIN
+        hard = v * v / (2 * self.params.brake_deceleration) + CUT_MARGIN + unaware
         reach = [c for c in chain if c[1] <= hard]
         rest = next((c for c in chain if c[1] > hard), None)
         if rest is not None:
@@ -259,8 +260,15 @@ class Closures(EngineState):
         if self.behind[i] >= 0:  # first: its place there heads that queue
             self._release(i)
         for v in self.kept[i]:
-            if v != self.zone[i] and self.reservations.queued(i, v):
-                self._unqueue(i, v, first=True)
+            if v == self.zone[i]:  # it was to come back here: its place after this stay goes
+                if list(self.reservations.queue[v]).count(i) > 1:
+                    self._unqueue(i, v)
+                continue
+            if self.reservations.queued(i, v):
+                if self.link.crosses("left"):
+                    self.link.send("left", {"agv": i, "zone": self._zone_of(v)})
+                if self.link.released(self.t, i, v):  # else it lets go when the twin hears
+                    self._unqueue(i, v, first=True)
         self.kept[i] = []
         self.cut_at[i] = -1
         self.detouring[i] = False

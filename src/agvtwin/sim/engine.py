@@ -183,9 +183,7 @@ class Simulation(FirstLayer, SecondLayer, Closures):
         self.queue, self.head = self.reservations.queue, self.reservations.head  # to read
         self.ids = np.arange(n)
         for i, v in enumerate(starts.tolist()):
-            self.reservations.plan(i, v)
-        self.reservations.since[:] = -np.inf  # each AGV knows the zone it starts in
-        self.reservations.granted.clear()
+            self.reservations.seed(i, v)
         self.link = Link(options.link, options.start)
         self.segments = [[] for _ in range(n)]
         self.sent = [None] * n
@@ -259,11 +257,7 @@ class Simulation(FirstLayer, SecondLayer, Closures):
         brake = safety_stops(self.state, ref.v, self.params, dt, ref.curvature, obstacles)
         # belt and braces: whatever the profile says, no AGV reaches into a zone it does not hold
         ahead = np.maximum(self.exit, 0)
-        held = (self.head[ahead] == self.ids) & ~self.blocked[ahead]
-        if self.link.options.latency > 0:  # as the AGV knows it: the grant has arrived
-            seen = self.reservations.since[ahead] + self.link.options.latency <= self.t + 1e-9
-            held &= seen & np.array([(i, v) not in self.link.in_flight
-                                     for i, v in enumerate(ahead.tolist())])  # fmt: skip
+        held = self._seen(self.ids, ahead)  # as the AGV knows it: the grant has arrived
         brake |= (self.exit >= 0) & ~held & (self.sigma >= self.need)
         aborting = (self.cut_at >= 0) & ~self.detouring
         brake |= aborting | self.frozen

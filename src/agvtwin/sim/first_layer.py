@@ -145,42 +145,47 @@ class FirstLayer(EngineState):
         if self.link.crosses("left"):
             self.link.send("left", {"agv": i, "zone": self._zone_of(v)})
         if self.link.released(self.t, i, v):
-            self._released(i, v)
+            nxt = self.reservations.release(i, v)
+            if nxt >= 0:
+                self.dirty[nxt] = True
 
     def _released(self, i: int, v: int) -> None:
-        """The twin releases zone v, which AGV i has left: the next AGV's turn. (A release
-        that was on its way finds AGV i's place withdrawn if its route was cut meanwhile.)"""
+        """A release of zone v by AGV i reaches the twin: its oldest place there goes, and
+        the next AGV's turn comes (its place heads the queue when its footprint left the
+        zone; a zone it kept while braking it may not have reached)."""
         r = self.reservations
-        if r.holds(i, v):
-            nxt = r.release(i, v)
-        elif r.queued(i, v):
-            nxt = r.withdraw(i, v, first=True)
-        else:
-            return
+        assert r.queued(i, v), "a release reached the twin for a zone the AGV held no place in"
+        nxt = r.release(i, v) if r.holds(i, v) else r.withdraw(i, v, first=True)
         if nxt >= 0:
             self.dirty[nxt] = True
 
     def _holds(self, i: int, v: int) -> bool:
-        """Whether AGV i may drive into zone v now, as the AGV knows it: the twin gave it
-        the zone at least the link's latency ago, the zone is open, and the AGV is not still
+        """Whether AGV i may drive into zone v now, as the AGV knows it (see
+        :meth:`_seen`)."""
+        return bool(self._seen(np.array([i]), np.array([v]))[0])
+
+    def _seen(self, agvs: NDArray[np.int64], zones: NDArray[np.int64]) -> NDArray[np.bool_]:
+        """Whether each AGV may drive into its zone now, as it knows it: the twin gave it the
+        zone at least the link's latency ago, the zone is open, and the AGV is not still
         waiting for the twin to hear that it left the zone on an earlier visit."""
         r = self.reservations
-        if not r.holds(i, v) or self.blocked[v]:
-            return False
+        ok: NDArray[np.bool_] = (r.head[zones] == agvs) & ~self.blocked[zones]
         latency = self.link.options.latency
-        if latency > 0 and r.since[v] + latency > self.t + 1e-9:
-            return False
-        return not (self.link.in_flight and (i, v) in self.link.in_flight)
+        if latency > 0:
+            ok &= r.since[zones] + latency <= self.t + 1e-9
+        flying = self.link.in_flight
+        if flying:
+            ok &= np.array(
+                [(int(i), int(v)) not in flying for i, v in zip(agvs, zones, strict=True)]
+            )
+        return ok
 
     def _send_trajectory(self, i: int) -> None:
         """The first layer runs in the twin: send AGV i the trajectory it is to follow, its
         current maneuver and those ahead up to its stop point with their speed limits, when
         that changed."""
-        now = [
-            round(float(self.px[i]), 3), round(float(self.py[i]), 3),
-            round(float(self.pyaw[i]), 4), round(float(self.plen[i]), 3),
-            round(float(self.pcurv[i]), 4), round(float(min(self.limit[i], 99.0)), 3),
-        ]  # fmt: skip
+        now = _segment(self.px[i], self.py[i], self.pyaw[i], self.plen[i], self.pcurv[i],
+                       self.limit[i])  # fmt: skip
         message = {
             "agv": i, "kind": int(self.kind[i]), "segments": [now, *self.segments[i]],
             "stop": round(float(self.stop[i]), 3),
@@ -251,10 +256,9 @@ class FirstLayer(EngineState):
             if m.kind == Kind.STOP:  # the route may yet go on with a turn from here
                 self.cap_limit[i, k] = min(self.cap_limit[i, k], self.turn_entry)
             if self.link.options.first_in_twin:  # the trajectory the twin sends
-                self.segments[i].append([
-                    round(p.x, 3), round(p.y, 3), round(p.yaw, 4), round(p.length, 3),
-                    round(p.curvature, 4), round(min(float(self.cap_limit[i, k]), 99.0), 3),
-                ])  # fmt: skip
+                self.segments[i].append(
+                    _segment(p.x, p.y, p.yaw, p.length, p.curvature, self.cap_limit[i, k])
+                )
             k += 1
             if m.kind == Kind.STOP or (m.kind in TURNS and not self._holds(i, exit_to)):
                 stop = offset + self.size / 2  # it will stop at the centre (see _expand)
@@ -291,3 +295,12 @@ class FirstLayer(EngineState):
         """Metres along each AGV's maneuver to the point nearest the AGV itself: progress is
         what the AGV did, not what it was told (zones are released on it)."""
         return progress(self.px, self.py, self.pyaw, self.pcurv, self.state.x, self.state.y)
+
+
+def _segment(
+    x: float, y: float, yaw: float, length: float, curvature: float, limit: float
+) -> list[float]:
+    """One maneuver of a trajectory as the twin sends it: start pose, length, curvature and
+    speed limit, rounded to what a vehicle needs (mm, 0.1 mrad)."""
+    return [round(float(x), 3), round(float(y), 3), round(float(yaw), 4), round(float(length), 3),
+            round(float(curvature), 4), round(min(float(limit), 99.0), 3)]  # fmt: skip

@@ -26,8 +26,12 @@ late only makes the AGV wait, a release heard late only keeps a zone held longer
 simulation delays exactly those two: an AGV sees a grant ``latency`` after the twin gave it
 (as an order, or inside a trajectory), and the twin releases a zone ``latency`` after the AGV
 left it (``[second]``) or after the first pose report that shows it left, plus ``latency``
-(``[first, second]``). A cut route (a zone closed ahead) reaches the AGV at once: the
-simulation does not delay it. Messages are counted, with their size as compact JSON.
+(``[first, second]``); zones an AGV kept while it braked for a cut route are let go the
+same way. A cut route (a zone closed ahead) is applied at once in the simulation, but the twin
+keeps every zone the AGV could reach while the cut travels (``latency`` times its speed more)
+as a real AGV would drive on until it hears. Messages are counted with their payload's size as
+compact JSON (no envelope: VDA 5050's header adds about 100 bytes to each), an ``order`` and
+a ``grant`` for each zone (VDA 5050 sends one order update for both).
 """
 
 from __future__ import annotations
@@ -101,8 +105,9 @@ class Link:
         self.messages: Counter[str] = Counter()
         self.bytes: Counter[str] = Counter()
         self.next_feedback = start
-        self.in_flight: set[tuple[int, int]] = set()
-        """(AGV, zone) whose release is on its way to the twin: not the AGV's to enter."""
+        self.in_flight: Counter[tuple[int, int]] = Counter()
+        """(AGV, zone) whose release is on its way to the twin (how many): not the AGV's to
+        enter."""
         self._releases: list[tuple[float, int, int, int]] = []
         self._grants: list[tuple[float, int, int]] = []
         self._seq = 0
@@ -135,7 +140,7 @@ class Link:
             return True
         self._seq += 1
         heapq.heappush(self._releases, (at, self._seq, agv, zone))
-        self.in_flight.add((agv, zone))
+        self.in_flight[(agv, zone)] += 1
         return False
 
     def arrived(self, t: float) -> list[tuple[int, int]]:
@@ -143,7 +148,9 @@ class Link:
         out = []
         while self._releases and self._releases[0][0] <= t + 1e-9:
             _, _, agv, zone = heapq.heappop(self._releases)
-            self.in_flight.discard((agv, zone))
+            self.in_flight[(agv, zone)] -= 1
+            if self.in_flight[(agv, zone)] <= 0:
+                del self.in_flight[(agv, zone)]
             out.append((agv, zone))
         return out
 

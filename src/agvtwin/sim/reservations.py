@@ -41,6 +41,12 @@ class Reservations:
         if i >= 0:
             self.granted.append((i, v))
 
+    def seed(self, i: int, v: int) -> None:
+        """AGV i stands in zone v from the start (it knows: no grant travels)."""
+        assert self.head[v] < 0, "two AGVs start in one zone"
+        self.queue[v].append(i)
+        self.head[v] = i
+
     def plan(self, i: int, v: int) -> None:
         """The plan sends AGV i into zone v after those queued there already."""
         self.queue[v].append(i)

@@ -202,6 +202,27 @@ class SecondLayer(EngineState):
             self.claimed.discard(int(self.park[i]))
             self.park[i] = -1
 
+    def add_mission(self, origin: str, destination: str) -> Mission:
+        """A mission from ``origin`` to ``destination``, released now.
+
+        Raises:
+            ParameterError: for an unknown station, the same station twice, or stations no
+                way connects.
+        """
+        for name in (origin, destination):
+            if name not in self.stations:
+                known = ", ".join(sorted(self.stations))
+                raise ParameterError(f"unknown station {name!r}; the stations are {known}")
+        if origin == destination:
+            raise ParameterError(f"a mission goes between two stations, not {origin!r} twice")
+        a, b = self.stations[origin], self.stations[destination]
+        if self.tables.row(b)[a] >= UNREACHABLE:
+            raise ParameterError(f"no way leads from station {origin!r} to {destination!r} now")
+        m = Mission(max(self.by_id, default=-1) + 1, self.t, origin, destination)
+        self.by_id[m.id] = m
+        self.future.appendleft(m)  # released now: before every mission still to come
+        return m
+
     def hold_back(self, i: int, held: bool) -> None:
         """Give AGV i no new missions (``held``), or let it have them again."""
         self.reserved[i] = held

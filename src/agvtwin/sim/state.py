@@ -123,6 +123,12 @@ class SimOptions:
             raise ParameterError(
                 f"unknown planner {self.planner!r}; choose one of {', '.join(SIM_PLANNERS)}"
             )
+        steps = self.link.feedback / self.dt
+        if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
+            raise ParameterError(
+                f"the pose feedback period ({self.link.feedback:g} s) must be a whole number of "
+                f"time steps (dt = {self.dt:g} s)"
+            )
         if self.max_ahead < 2:
             raise ParameterError(f"max_ahead must be at least 2 zones, got {self.max_ahead}")
 
@@ -348,6 +354,9 @@ class EngineState:
         raise NotImplementedError  # first_layer.FirstLayer
 
     def _release(self, i: int) -> None:
+        raise NotImplementedError  # first_layer.FirstLayer
+
+    def _seen(self, agvs: NDArray[np.int64], zones: NDArray[np.int64]) -> NDArray[np.bool_]:
         raise NotImplementedError  # first_layer.FirstLayer
 
     def _detour_step(self, i: int) -> None:

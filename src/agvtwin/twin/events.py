@@ -167,6 +167,16 @@ class ConnectionChanged:
     connected: bool
 
 
+@dataclass(frozen=True)
+class PauseChanged:
+    """An operator paused an AGV (it stands where it is, keeping its mission) or let it go
+    on (VDA 5050's startPause and stopPause)."""
+
+    t: float
+    agv: str
+    paused: bool
+
+
 Event = (
     StateReported
     | MissionAssigned
@@ -183,13 +193,14 @@ Event = (
     | AlarmRaised
     | AlarmCleared
     | ConnectionChanged
+    | PauseChanged
 )
 EVENT_TYPES: dict[str, type[Any]] = {
     cls.__name__: cls
     for cls in (
         StateReported, MissionAssigned, MissionFinished, MissionWithdrawn, PathPlanned,
         MapUpdated, ZoneBlocked, ZoneUnblocked, ChargingStarted, ChargingStopped, FaultRaised,
-        FaultCleared, AlarmRaised, AlarmCleared, ConnectionChanged,
+        FaultCleared, AlarmRaised, AlarmCleared, ConnectionChanged, PauseChanged,
     )
 }  # fmt: skip
 _ZONES = {"zone"}

@@ -27,6 +27,7 @@ from agvtwin.twin.events import (
     MissionFinished,
     MissionWithdrawn,
     PathPlanned,
+    PauseChanged,
     StateReported,
     TwinError,
     Zone,
@@ -42,6 +43,7 @@ class Status(StrEnum):
     BUSY = "busy"
     CHARGING = "charging"
     FAULT = "fault"
+    PAUSED = "paused"
 
 
 @dataclass(frozen=True)
@@ -59,6 +61,7 @@ class AgvTwin:
         fault: why it is faulty, if it is; ``alarm`` what a monitor warns of, if anything.
         delivered: missions it has delivered.
         connected: whether the twin hears from it.
+        paused: whether an operator paused it.
         since: when it first reported; ``seen`` when it last did.
     """
 
@@ -79,14 +82,17 @@ class AgvTwin:
     alarm: str | None = None
     delivered: int = 0
     connected: bool = True
+    paused: bool = False
     since: float = 0.0
     seen: float = 0.0
 
     @property
     def status(self) -> Status:
-        """Fault first, then charging, then busy (a mission), else idle."""
+        """Fault first, then paused, then charging, then busy (a mission), else idle."""
         if self.fault is not None:
             return Status.FAULT
+        if self.paused:
+            return Status.PAUSED
         if self.charger is not None:
             return Status.CHARGING
         return Status.BUSY if self.mission is not None else Status.IDLE
@@ -178,6 +184,8 @@ def apply(snapshot: TwinSnapshot, event: Event) -> TwinSnapshot:
         return _with(nxt, replace(agv, alarm=None))
     if isinstance(event, ConnectionChanged):
         return _with(nxt, replace(agv, connected=event.connected))
+    if isinstance(event, PauseChanged):
+        return _with(nxt, replace(agv, paused=event.paused))
     raise TwinError(f"the twin does not know the event {type(event).__name__}")
 
 

@@ -29,6 +29,7 @@ from agvtwin.twin.events import (
     Event,
     MapUpdated,
     PathPlanned,
+    PauseChanged,
     TwinError,
     Zone,
     ZoneBlocked,
@@ -37,7 +38,7 @@ from agvtwin.twin.events import (
 from agvtwin.twin.history import History
 from agvtwin.twin.mapping import LatestMap, first_seen, regenerate
 from agvtwin.twin.model import TwinSnapshot, apply, replay
-from agvtwin.twin.services import Service
+from agvtwin.twin.services import ReserveCharging, Service
 from agvtwin.twin.vehicles import VehicleAdapter
 
 log = logging.getLogger(__name__)
@@ -203,6 +204,31 @@ class Twin:
         self._check_zone(zone)
         self.record([ZoneUnblocked(self._adapter.now, zone)])
         self._apply_closures()
+
+    def pause(self, agv: str, paused: bool) -> None:
+        """An operator stops an AGV where it is, keeping its mission (or lets it go on)."""
+        self._check_agv(agv)
+        self._adapter.pause(agv, paused)
+        self.record([PauseChanged(self._adapter.now, agv, paused)])
+
+    def add_mission(self, origin: str, destination: str) -> int:
+        """An operator adds a mission between two stations; returns its id."""
+        return self._adapter.add_mission(origin, destination)
+
+    def charge(self, agv: str) -> None:
+        """An operator sends an AGV to charge: at once if it is free, else after its
+        mission (the charging service picks the charger)."""
+        self._check_agv(agv)
+        charging = [s for s in self.services if isinstance(s, ReserveCharging)]
+        if not charging:
+            raise ParameterError("this twin runs no charging service")
+        for service in charging:
+            service.request(agv)
+
+    def _check_agv(self, agv: str) -> None:
+        if agv not in self._snapshot.agvs:
+            known = ", ".join(sorted(self._snapshot.agvs))
+            raise ParameterError(f"unknown AGV {agv!r}; the fleet is {known}")
 
     def _check_zone(self, zone: Zone) -> None:
         rows, cols = self.floor.graph.shape

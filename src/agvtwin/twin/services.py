@@ -149,6 +149,9 @@ class ReserveCharging:
     charges: int = 0
     waited: list[float] = field(default_factory=list)
     since: dict[str, float] = field(default_factory=dict)
+    requested: set[str] = field(default_factory=set)
+    """AGVs an operator asked to charge: no new missions, a charger once their mission is
+    done (see :meth:`request`)."""
     _distances: tuple[int, dict[str, np.ndarray[Any, Any]]] | None = None
 
     def estimate(self, agv: AgvTwin, params: AgvParams) -> float:
@@ -165,6 +168,11 @@ class ReserveCharging:
         b.t, b.odometer = agv.seen, agv.odometer_m
         b.error = max(b.error, abs(b.wh - agv.charge_wh))
         return b.wh
+
+    def request(self, agv: str) -> None:
+        """An operator asks for ``agv`` to charge whatever its charge: it gets no new mission
+        and goes to the nearest free charger once it has none."""
+        self.requested.add(agv)
 
     def step(self, twin: TwinView) -> None:
         """Hold back, send and release AGVs (see the class docstring)."""
@@ -184,12 +192,12 @@ class ReserveCharging:
             metres = self._to_charger(twin, agv.zone)
             need = self.reserve * params.battery_wh + trip_wh(params, metres, self.speed)
             need += trip_wh(params, self.mission_m, self.speed)
-            if wh < need:
+            if wh < need or agv.id in self.requested:
                 if agv.id not in self.held:
                     twin.adapter.hold_back(agv.id, True)
                     self.held.add(agv.id)
                     self.since[agv.id] = now
-                if agv.mission is None and agv.status is not Status.FAULT:
+                if agv.mission is None and agv.status not in (Status.FAULT, Status.PAUSED):
                     needy.append((wh, agv.id))
         taken = set(self.sent.values())
         for _, name in sorted(needy):
@@ -207,6 +215,7 @@ class ReserveCharging:
                 log.warning("charging: cannot send %s to %s yet: %s", name, charger, exc)
                 continue
             self.sent[name] = charger
+            self.requested.discard(name)
             taken.add(charger)
             self.waited.append(now - self.since.get(name, now))
 
@@ -278,7 +287,10 @@ class ProgressMonitor:
             target = agv.path[-1] if agv.path else None
             left = len(agv.path)
             old = self.best.get(agv.id)
-            if agv.mission is None or old is None or old[0] != target or left < old[1]:
+            if (
+                old is None or old[0] != target or left < old[1]
+                or agv.mission is None or agv.paused  # a paused AGV waits on purpose
+            ):  # fmt: skip
                 self.best[agv.id] = (target, left, now)
                 if agv.alarm is not None:
                     events.append(AlarmCleared(now, agv.id))
@@ -359,7 +371,8 @@ class FaultDetector:
         if off > self.tolerance:
             return f"deviation: {off:.2f} m off its way"
         since = self.still_since.get(agv.id)
-        if since is None or agv.odometer_m > since[1] + 0.01 or agv.mission is None:
+        moved = since is not None and agv.odometer_m > since[1] + 0.01
+        if since is None or moved or agv.mission is None or agv.paused:
             self.still_since[agv.id] = (now, agv.odometer_m)
             return None
         if agv.released > 0 and now - since[0] > self.stuck_after:
@@ -400,6 +413,8 @@ class Kpis:
     busy: dict[str, float] = field(default_factory=dict)
     seen: dict[str, float] = field(default_factory=dict)
     waiting: dict[Zone, float] = field(default_factory=dict)
+    present: dict[Zone, float] = field(default_factory=dict)
+    """AGV-seconds spent in each zone (the heat map)."""
     first: float | None = None
     last: float = 0.0
 
@@ -421,6 +436,8 @@ class Kpis:
             self.seen[agv.id] = self.seen.get(agv.id, 0.0) + dt
             if agv.status in (Status.BUSY, Status.CHARGING):
                 self.busy[agv.id] = self.busy.get(agv.id, 0.0) + dt
+            if agv.zone is not None:
+                self.present[agv.zone] = self.present.get(agv.zone, 0.0) + dt
             if agv.mission is not None and agv.speed < 0.01 and agv.zone is not None:
                 self.waiting[agv.zone] = self.waiting.get(agv.zone, 0.0) + dt
 

@@ -10,10 +10,44 @@ the adapters implement it, so that dependencies point one way (``twin`` < ``adap
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Protocol
 
 from agvtwin.physical.sensor import RangeScan
 from agvtwin.twin.events import Event, Zone
+
+
+@dataclass(frozen=True)
+class MissionInfo:
+    """A transport mission as the second layer knows it.
+
+    Attributes:
+        id: its number; ``origin`` and ``destination`` its stations; ``release`` when it
+            became known.
+        status: ``waiting`` (for an AGV), ``assigned`` or ``delivered``.
+        agv: the AGV that carries or carried it.
+        delivered: when it was delivered.
+    """
+
+    id: int
+    origin: str
+    destination: str
+    release: float
+    status: str = "waiting"
+    agv: str | None = None
+    delivered: float | None = None
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Where an AGV is now, between its state reports (VDA 5050's visualization topic):
+    world frame, ``speed`` m/s."""
+
+    agv: str
+    x: float
+    y: float
+    yaw: float
+    speed: float
 
 
 class VehicleAdapter(Protocol):
@@ -55,4 +89,25 @@ class VehicleAdapter(Protocol):
 
     def resolve(self, agv: str) -> None:
         """Replan an AGV that makes no progress with the complete planner."""
+        ...
+
+    def pause(self, agv: str, paused: bool) -> None:
+        """Stop an AGV where it is, keeping its mission (or let it go on)."""
+        ...
+
+    def add_mission(self, origin: str, destination: str) -> int:
+        """A new mission between two stations, released now; returns its id."""
+        ...
+
+    def missions(self) -> list[MissionInfo]:
+        """The missions released so far, in release order."""
+        ...
+
+    def poses(self) -> list[Pose]:
+        """Every AGV's pose now (for display; not stored as events)."""
+        ...
+
+    def waiting(self) -> list[tuple[str, Zone, Zone]]:
+        """The paper's waiting strategy now, when its planner runs: each waiting AGV with its
+        waiting zone and the collision area it waits for (empty for other planners)."""
         ...

@@ -1,0 +1,334 @@
+"""The running twin behind the page: a :class:`LiveRun` steps the twin and its fleet in a thread
+of its own, in step with the wall clock times a speed (1x to 50x), and is the one way the web
+server reads and steers it. Every read and every action holds :attr:`LiveRun.lock`, so a
+request never sees the twin half-way through a step.
+
+A :class:`Source` is what the page shows: a live run, or a recorded history played back
+(:mod:`agvtwin.gui.replay`), which cannot be steered.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any, Protocol
+
+from agvtwin.app import App, build
+from agvtwin.errors import AgvtwinError, ParameterError
+from agvtwin.floor.model import FloorModel
+from agvtwin.gui.view import event_line
+from agvtwin.sim.scenario import load_scenario
+from agvtwin.twin.events import Event, Zone
+from agvtwin.twin.history import History
+from agvtwin.twin.model import TwinSnapshot
+from agvtwin.twin.services import Kpis
+from agvtwin.twin.vehicles import MissionInfo, Pose
+
+SPEEDS = (0.1, 50.0)
+"""The slowest and fastest a run may go, times real time."""
+EVENT_LOG = 1000
+"""Events kept for the page's log (and ``GET /api/events``)."""
+LIVE_CYCLE = 0.1
+"""Seconds of twin cycle in a live run: the page gets new poses ten times a second."""
+
+
+class ReadOnlyError(AgvtwinError):
+    """An action on a source that cannot be steered (a replay)."""
+
+
+class Source(Protocol):
+    """What the web server shows: the floor, the twin at the current time, its clock."""
+
+    @property
+    def live(self) -> bool:
+        """Whether it can be steered (a live run) or not (a replay)."""
+        ...
+
+    @property
+    def floor(self) -> FloorModel:
+        """The floor model."""
+        ...
+
+    @property
+    def stations(self) -> Mapping[str, Zone]:
+        """Every station's zone, by name."""
+        ...
+
+    @property
+    def chargers(self) -> Sequence[str]:
+        """The stations that charge."""
+        ...
+
+    @property
+    def battery_wh(self) -> float:
+        """The AGVs' battery."""
+        ...
+
+    @property
+    def names(self) -> Sequence[str]:
+        """The AGVs, in the order of the stream."""
+        ...
+
+    @property
+    def lock(self) -> threading.RLock:
+        """Held while reading or acting."""
+        ...
+
+    def clock(self) -> dict[str, Any]:
+        """Time, speed, paused, the speed achieved, start and end."""
+        ...
+
+    def view(self) -> tuple[TwinSnapshot, list[Pose], list[tuple[str, Zone, Zone]]]:
+        """The twin now, every AGV's pose now, the paper planner's waiting AGVs."""
+        ...
+
+    def events_after(self, seq: int) -> list[dict[str, Any]]:
+        """Log lines of the events after number ``seq``."""
+        ...
+
+    def summary(self) -> dict[str, Any]:
+        """The twin's and its services' figures."""
+        ...
+
+    def missions(self) -> list[MissionInfo]:
+        """The missions released so far."""
+        ...
+
+    def heat(self) -> Mapping[Zone, float]:
+        """AGV-seconds per zone so far."""
+        ...
+
+    def set_speed(self, speed: float) -> None:
+        """Run at ``speed`` times real time."""
+        ...
+
+    def set_paused(self, paused: bool) -> None:
+        """Stop the clock, or let it run again."""
+        ...
+
+    def seek(self, t: float) -> None:
+        """Go to time ``t`` (a replay only)."""
+        ...
+
+    def start(self) -> None:
+        """Start the clock's thread."""
+        ...
+
+    def stop(self) -> None:
+        """Stop it."""
+        ...
+
+    def block(self, zone: Zone, blocked: bool) -> None:
+        """Close a zone (or open it); raises :class:`ReadOnlyError` on a replay."""
+        ...
+
+    def add_mission(self, origin: str, destination: str) -> int:
+        """A mission released now; returns its id."""
+        ...
+
+    def pause_agv(self, agv: str, paused: bool) -> None:
+        """Stop an AGV where it is, or let it go on."""
+        ...
+
+    def charge(self, agv: str) -> None:
+        """Send an AGV to charge."""
+        ...
+
+
+def check_speed(speed: float) -> float:
+    """``speed`` if it lies within :data:`SPEEDS`.
+
+    Raises:
+        ParameterError: otherwise.
+    """
+    lo, hi = SPEEDS
+    if not lo <= speed <= hi:
+        raise ParameterError(f"speed must be between {lo:g}x and {hi:g}x real time, got {speed:g}")
+    return speed
+
+
+def live_run(
+    scenario: Path,
+    speed: float = 1.0,
+    duration: float | None = None,
+    agvs: int | None = None,
+    planner: str | None = None,
+    seed: int | None = None,
+    history: History | None = None,
+) -> LiveRun:
+    """A live run of a scenario file, its twin stepping every :data:`LIVE_CYCLE` seconds
+    (not started yet: :meth:`LiveRun.start`)."""
+    spec = load_scenario(scenario)
+    spec = spec.model_copy(update={"twin": spec.twin.model_copy(update={"cycle": LIVE_CYCLE})})
+    return LiveRun(build(spec, scenario.parent, agvs, duration, seed, planner, history), speed)
+
+
+class LiveRun:
+    """A twin and its simulated fleet running live.
+
+    Args:
+        app: the wired-up run (:func:`agvtwin.app.build`).
+        speed: times real time at the start.
+    """
+
+    live = True
+
+    def __init__(self, app: App, speed: float = 1.0) -> None:
+        self.app = app
+        self.twin = app.twin
+        self.floor = app.floor
+        self.stations = app.sim.setup.stations
+        self.chargers = sorted(app.twin.chargers)
+        self.battery_wh = app.sim.params.battery_wh
+        self.names = list(app.adapter.names)
+        self.lock = threading.RLock()
+        self.speed = check_speed(speed)
+        self.paused = False
+        self.achieved = 0.0
+        self._events: deque[dict[str, Any]] = deque(maxlen=EVENT_LOG)
+        self._seq = 0
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._anchor = (time.monotonic(), app.adapter.now)
+        self.error: str | None = None
+        app.twin.subscribe(self._on_events)
+
+    # the clock ------------------------------------------------------------------------------
+
+    def start(self) -> None:
+        """Start stepping in a daemon thread."""
+        self._thread = threading.Thread(target=self._run, name="agvtwin-live", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop stepping and wait for the thread."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+
+    @property
+    def ended(self) -> bool:
+        """Whether the run reached the end of its duration."""
+        return self.app.adapter.now >= self.app.options.duration - 1e-9
+
+    def _run(self) -> None:
+        window = (time.monotonic(), self.app.adapter.now)
+        while not self._stop.is_set():
+            with self.lock:
+                if self.paused or self.ended:
+                    due = False
+                else:
+                    wall0, sim0 = self._anchor
+                    due = self.app.adapter.now < sim0 + (time.monotonic() - wall0) * self.speed
+                if due:
+                    try:
+                        self.twin.step()
+                    except Exception as exc:  # the page must show it, not die silently
+                        self.error = f"{type(exc).__name__}: {exc}"
+                        self.paused = True
+                        raise
+            now = time.monotonic()
+            if now - window[0] >= 1.0:
+                with self.lock:
+                    self.achieved = (self.app.adapter.now - window[1]) / (now - window[0])
+                    window = (now, self.app.adapter.now)
+            if not due:
+                time.sleep(0.005)
+
+    def _reanchor(self) -> None:
+        self._anchor = (time.monotonic(), self.app.adapter.now)
+
+    def clock(self) -> dict[str, Any]:
+        """See :meth:`Source.clock`."""
+        with self.lock:
+            return {
+                "t": round(self.app.adapter.now, 2),
+                "speed": self.speed,
+                "paused": self.paused,
+                "achieved": round(self.achieved, 2),
+                "start": self.app.options.start,
+                "end": self.app.options.duration,
+                "ended": self.ended,
+                "live": True,
+                "error": self.error,
+            }
+
+    def set_speed(self, speed: float) -> None:
+        """See :meth:`Source.set_speed`."""
+        with self.lock:
+            self.speed = check_speed(speed)
+            self._reanchor()
+
+    def set_paused(self, paused: bool) -> None:
+        """See :meth:`Source.set_paused`."""
+        with self.lock:
+            self.paused = paused
+            self._reanchor()
+
+    def seek(self, t: float) -> None:
+        """A live run cannot go back or forth in time."""
+        raise ReadOnlyError("a live run cannot seek: open a recorded history with --replay")
+
+    # reading ------------------------------------------------------------------------------
+
+    def view(self) -> tuple[TwinSnapshot, list[Pose], list[tuple[str, Zone, Zone]]]:
+        """See :meth:`Source.view`."""
+        with self.lock:
+            adapter = self.app.adapter
+            return self.twin.snapshot, adapter.poses(), adapter.waiting()
+
+    def _on_events(self, snapshot: TwinSnapshot, events: list[Event]) -> None:
+        for e in events:
+            self._seq += 1
+            line = event_line(self._seq, e)
+            if line is not None:
+                self._events.append(line)
+
+    def events_after(self, seq: int) -> list[dict[str, Any]]:
+        """See :meth:`Source.events_after`."""
+        with self.lock:
+            return [e for e in self._events if e["seq"] > seq]
+
+    def summary(self) -> dict[str, Any]:
+        """See :meth:`Source.summary`."""
+        with self.lock:
+            return self.twin.summary()
+
+    def missions(self) -> list[MissionInfo]:
+        """See :meth:`Source.missions`."""
+        with self.lock:
+            return self.app.adapter.missions()
+
+    def heat(self) -> Mapping[Zone, float]:
+        """See :meth:`Source.heat`."""
+        with self.lock:
+            kpis = next((s for s in self.twin.services if isinstance(s, Kpis)), None)
+            return dict(kpis.present) if kpis is not None else {}
+
+    # acting ------------------------------------------------------------------------------
+
+    def block(self, zone: Zone, blocked: bool) -> None:
+        """Close a zone to AGVs (or open it again); the fleet replans."""
+        with self.lock:
+            if blocked:
+                self.twin.block(zone)
+            else:
+                self.twin.unblock(zone)
+
+    def add_mission(self, origin: str, destination: str) -> int:
+        """A mission between two stations, released now."""
+        with self.lock:
+            return self.twin.add_mission(origin, destination)
+
+    def pause_agv(self, agv: str, paused: bool) -> None:
+        """Stop an AGV where it is, or let it go on."""
+        with self.lock:
+            self.twin.pause(agv, paused)
+
+    def charge(self, agv: str) -> None:
+        """Send an AGV to charge (after its mission, if it has one)."""
+        with self.lock:
+            self.twin.charge(agv)

@@ -1,0 +1,208 @@
+"""The REST API and the stream, over real HTTP on 127.0.0.1: what it shows, what it does, and
+every bad request answered with a 4xx that says why and changes nothing."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import time
+
+import httpx
+import pytest
+from websockets.sync.client import connect
+
+from agvtwin.gui.server import create_app
+from tests.gui.conftest import TOKEN, Served, serve, small_live, wait_for
+
+AUTH = {"Authorization": f"Bearer {TOKEN}"}
+
+
+def _client(served: Served) -> httpx.Client:
+    return httpx.Client(base_url=served.url, timeout=10)
+
+
+def test_the_page_the_openapi_document_and_the_readings_are_served(served: Served) -> None:
+    with _client(served) as c:
+        assert "<canvas" in c.get("/").text
+        assert c.get("/static/app.js").status_code == 200
+        paths = c.get("/openapi.json").json()["paths"]
+        for p in ("/api/floor", "/api/agvs", "/api/missions", "/api/kpis", "/api/events",
+                  "/api/zones/block", "/api/clock", "/api/agvs/{agv}/charge"):  # fmt: skip
+            assert p in paths
+        floor = c.get("/api/floor").json()
+        assert floor["rows"] == len(floor["free"]) and floor["cols"] == len(floor["free"][0])
+        png = c.get("/api/floor/map.png")
+        assert png.headers["content-type"] == "image/png" and png.content[:4] == b"\x89PNG"
+        agvs = wait_for(lambda: c.get("/api/agvs").json())
+        assert len(agvs) == 4 and {"status", "state_of_charge", "path"} <= agvs[0].keys()
+        assert c.get(f"/api/agvs/{agvs[0]['id']}").json()["id"] == agvs[0]["id"]
+        kpis = c.get("/api/kpis").json()
+        assert {"missions_done", "throughput_per_hour", "alarms"} <= kpis.keys()
+        assert c.get("/api/clock").json()["live"] is True
+        assert "zones" in c.get("/api/heatmap").json()
+        graph = c.get("/api/floor/graph").json()
+        assert graph["edges"] and graph["blocked"] == []
+
+
+def test_blocking_a_zone_closes_it_in_the_twin_and_unblocking_opens_it(served: Served) -> None:
+    with _client(served) as c:
+        zone = [2, 2]
+        assert c.post("/api/zones/block", json={"zone": zone}, headers=AUTH).status_code == 200
+        assert tuple(zone) in served.source.twin.snapshot.blocked
+        graph = c.get("/api/floor/graph").json()
+        assert zone in graph["blocked"] and all(zone not in e for e in graph["edges"])
+        events = wait_for(
+            lambda: [e for e in c.get("/api/events").json() if e["type"] == "ZoneBlocked"]
+        )
+        assert "blocked by an operator" in events[0]["text"]
+        assert c.post("/api/zones/unblock", json={"zone": zone}, headers=AUTH).status_code == 200
+        assert tuple(zone) not in served.source.twin.snapshot.blocked
+
+
+def test_a_mission_added_is_assigned_and_delivered(served: Served) -> None:
+    with _client(served) as c:
+        r = c.post("/api/missions", json={"origin": "ws-1", "destination": "dock-1"}, headers=AUTH)
+        assert r.status_code == 201
+        mid = r.json()["id"]
+        done = wait_for(lambda: [m for m in c.get("/api/missions").json()
+                              if m["id"] == mid and m["status"] == "delivered"], 60)  # fmt: skip
+        assert done[0]["origin"] == "ws-1" and done[0]["agv"].startswith("agv-")
+
+
+def test_an_agv_paused_stands_and_goes_on_when_resumed(served: Served) -> None:
+    with _client(served) as c:
+        agv = wait_for(lambda: c.get("/api/agvs").json())[0]["id"]
+        assert c.post(f"/api/agvs/{agv}/pause", headers=AUTH).json()["paused"] is True
+        assert c.get(f"/api/agvs/{agv}").json()["status"] == "paused"
+        time.sleep(1.0)
+        still = wait_for(lambda: c.get(f"/api/agvs/{agv}").json()["speed"] < 0.01 or None, 20)
+        assert still
+        assert c.post(f"/api/agvs/{agv}/resume", headers=AUTH).status_code == 200
+        assert c.get(f"/api/agvs/{agv}").json()["status"] != "paused"
+        assert c.post(f"/api/agvs/{agv}/charge", headers=AUTH).status_code == 202
+
+
+def test_the_clock_pauses_and_changes_speed(served: Served) -> None:
+    with _client(served) as c:
+        assert c.post("/api/clock", json={"paused": True}, headers=AUTH).json()["paused"] is True
+        t = c.get("/api/clock").json()["t"]
+        time.sleep(0.5)
+        assert c.get("/api/clock").json()["t"] == t
+        clock = c.post("/api/clock", json={"paused": False, "speed": 5}, headers=AUTH).json()
+        assert clock["speed"] == 5 and clock["paused"] is False
+
+
+@pytest.mark.parametrize(
+    ("method", "path", "body", "headers", "status", "says"),
+    [
+        ("post", "/api/zones/block", {"zone": [2, 2]}, {}, 401, "token"),
+        (
+            "post",
+            "/api/zones/block",
+            {"zone": [2, 2]},
+            {"Authorization": "Bearer nope"},
+            401,
+            "token",
+        ),
+        ("post", "/api/zones/block", {"zone": [0, 25]}, AUTH, 400, "not a free zone"),
+        ("post", "/api/zones/block", {"zone": [999, 2]}, AUTH, 400, "not a free zone"),
+        ("post", "/api/zones/block", {"zone": [-1, 2]}, AUTH, 422, "greater than or equal"),
+        ("post", "/api/zones/block", {"zone": [1, 2], "why": "x"}, AUTH, 422, "Extra inputs"),
+        (
+            "post",
+            "/api/missions",
+            {"origin": "ws-1", "destination": "nowhere"},
+            AUTH,
+            400,
+            "unknown station",
+        ),
+        (
+            "post",
+            "/api/missions",
+            {"origin": "ws-1", "destination": "ws-1"},
+            AUTH,
+            400,
+            "two stations",
+        ),
+        ("post", "/api/missions", {"origin": "ws-1"}, AUTH, 422, "Field required"),
+        ("post", "/api/agvs/agv-99/pause", None, AUTH, 404, "unknown AGV"),
+        ("get", "/api/agvs/agv-99", None, {}, 404, "unknown AGV"),
+        ("post", "/api/clock", {"speed": 500}, AUTH, 400, "between"),
+        ("post", "/api/clock", {}, AUTH, 400, "give speed"),
+        ("post", "/api/clock", {"t": 10}, AUTH, 409, "cannot seek"),
+        ("get", "/api/events?after=-1", None, {}, 422, "greater than or equal"),
+    ],
+)
+def test_a_bad_request_gets_a_4xx_that_says_why_and_changes_nothing(
+    served: Served, method, path, body, headers, status, says
+) -> None:
+    with _client(served) as c:
+        source = served.source
+        before = source.twin.snapshot.blocked, len(source.app.sim.by_id), source.clock()["speed"]
+        r = c.request(method.upper(), path, json=body, headers=headers)
+        assert r.status_code == status, r.text
+        assert says in json.dumps(r.json()["detail"])
+        after = source.twin.snapshot.blocked, len(source.app.sim.by_id), source.clock()["speed"]
+        assert after == before  # no zone blocked, no mission added, no speed changed
+
+
+def test_viewing_from_another_machine_needs_the_token_and_no_token_means_no_actions() -> None:
+    source = small_live()  # not started: the requests only read
+
+    async def ask(app, path: str, method: str = "GET", **kw):
+        transport = httpx.ASGITransport(app=app, client=("10.1.2.3", 5000))
+        async with httpx.AsyncClient(transport=transport, base_url="http://twin") as c:
+            return await c.request(method, path, **kw)
+
+    app = create_app(source, TOKEN)
+    assert asyncio.run(ask(app, "/api/agvs")).status_code == 401
+    assert asyncio.run(ask(app, f"/api/agvs?token={TOKEN}")).status_code == 200
+    assert asyncio.run(ask(app, "/api/agvs", headers=AUTH)).status_code == 200
+    closed = create_app(source, None)
+    r = asyncio.run(ask(closed, "/api/zones/block", "POST", json={"zone": [2, 2]}, headers=AUTH))
+    assert r.status_code == 403 and "without a token" in r.json()["detail"]
+
+
+def test_the_stream_says_hello_then_sends_frames_with_deltas(served: Served) -> None:
+    ws_url = served.url.replace("http", "ws") + "/api/stream"
+    with connect(ws_url) as ws:
+        hello = json.loads(ws.recv(timeout=10))
+        assert hello["type"] == "hello" and len(hello["names"]) == 4
+        frames = [json.loads(ws.recv(timeout=10)) for _ in range(15)]
+    first = frames[0]
+    assert first["order"] == hello["names"] and len(first["agvs"]) == 4
+    assert len(first["agvs"][0]) == 5 and "kpis" in first and "blocked" in first
+    assert all("order" not in f for f in frames[1:])
+    assert sum("blocked" in f for f in frames) == 1  # sent again only when it changes
+    times = [f["clock"]["t"] for f in frames]
+    assert times[-1] > times[0]  # the twin runs on
+
+
+def test_a_replay_shows_the_history_and_refuses_actions(tmp_path) -> None:
+    from agvtwin.app import build
+    from agvtwin.gui.replay import replay_run
+    from agvtwin.sim.scenario import find_scenario, load_scenario
+    from agvtwin.twin.history import History
+
+    db = str(tmp_path / "twin.db")
+    path = find_scenario("example-factory")
+    history = History(db)
+    build(load_scenario(path), path.parent, agvs=3, duration=30.0, history=history).run()
+    history.close()
+    replay = replay_run(db, "example-factory", speed=10.0)
+    assert replay.end_t == pytest.approx(30.0, abs=1.0) and len(replay.names) == 3
+    replay.seek(20.0)
+    snap, poses, _ = replay.view()
+    assert snap.t <= 20.0 and len(poses) == 3
+    replay.seek(5.0)  # back in time: from the checkpoint before
+    assert replay.view()[0].t <= 5.0 and replay.clock()["rewound"] == 1
+    served = serve(replay)  # type: ignore[arg-type]
+    s = next(served)
+    try:
+        with _client(s) as c:
+            r = c.post("/api/zones/block", json={"zone": [2, 2]}, headers=AUTH)
+            assert r.status_code == 409 and "replay" in r.json()["detail"]
+            assert c.post("/api/clock", json={"t": 12.0}, headers=AUTH).json()["t"] == 12.0
+            assert c.get("/api/clock").json()["live"] is False
+    finally:
+        next(served, None)
