@@ -26,6 +26,7 @@ from agvtwin.twin.events import (
     FaultCleared,
     MissionFinished,
     MissionWithdrawn,
+    PauseChanged,
 )
 from agvtwin.twin.history import History, HistoryError
 from agvtwin.twin.model import TwinSnapshot, replay
@@ -124,7 +125,8 @@ def build(
 
 def restart_events(snap: TwinSnapshot) -> list[Event]:
     """What a fleet started afresh from a twin's last state has lost: its missions (they are
-    given again), its charging, its faults and alarms (the services look again)."""
+    given again), its charging, its faults and alarms (the services look again), its
+    pauses."""
     out: list[Event] = []
     for name, agv in sorted(snap.agvs.items()):
         if agv.mission is not None:
@@ -135,6 +137,8 @@ def restart_events(snap: TwinSnapshot) -> list[Event]:
             out.append(FaultCleared(snap.t, name))
         if agv.alarm is not None:
             out.append(AlarmCleared(snap.t, name))
+        if agv.paused:
+            out.append(PauseChanged(snap.t, name, False))
     return out
 
 

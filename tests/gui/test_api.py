@@ -42,6 +42,9 @@ def test_the_page_the_openapi_document_and_the_readings_are_served(served: Serve
         assert "zones" in c.get("/api/heatmap").json()
         graph = c.get("/api/floor/graph").json()
         assert graph["edges"] and graph["blocked"] == []
+        assert "/openapi.json" in c.get("/api").text  # the routes, without a CDN
+        assert c.get("/api/token", headers=AUTH).status_code == 200
+        assert c.get("/api/token").status_code == 401
 
 
 def test_blocking_a_zone_closes_it_in_the_twin_and_unblocking_opens_it(served: Served) -> None:
@@ -69,17 +72,29 @@ def test_a_mission_added_is_assigned_and_delivered(served: Served) -> None:
         assert done[0]["origin"] == "ws-1" and done[0]["agv"].startswith("agv-")
 
 
-def test_an_agv_paused_stands_and_goes_on_when_resumed(served: Served) -> None:
+def test_an_agv_paused_stands_still_and_goes_on_when_resumed(served: Served) -> None:
+    source = served.source
     with _client(served) as c:
         agv = wait_for(lambda: c.get("/api/agvs").json())[0]["id"]
+        i = source.names.index(agv)
         assert c.post(f"/api/agvs/{agv}/pause", headers=AUTH).json()["paused"] is True
         assert c.get(f"/api/agvs/{agv}").json()["status"] == "paused"
-        time.sleep(1.0)
-        still = wait_for(lambda: c.get(f"/api/agvs/{agv}").json()["speed"] < 0.01 or None, 20)
-        assert still
+        wait_for(lambda: c.get(f"/api/agvs/{agv}").json()["speed"] < 0.01 or None, 20)
+        time.sleep(0.5)  # braked to a stand: from now on it neither drives nor turns
+        before = source.view()[1][i]
+        time.sleep(1.0)  # 20 s of the twin's time at 20x
+        after = source.view()[1][i]
+        assert (after.x, after.y, after.yaw) == pytest.approx((before.x, before.y, before.yaw))
         assert c.post(f"/api/agvs/{agv}/resume", headers=AUTH).status_code == 200
         assert c.get(f"/api/agvs/{agv}").json()["status"] != "paused"
+
+
+def test_an_agv_sent_to_charge_goes_to_a_charger(served: Served) -> None:
+    with _client(served) as c:
+        agv = wait_for(lambda: c.get("/api/agvs").json())[-1]["id"]
         assert c.post(f"/api/agvs/{agv}/charge", headers=AUTH).status_code == 202
+        wait_for(lambda: [e for e in c.get("/api/events").json()
+                          if e["type"] == "ChargingStarted" and e["agv"] == agv], 60)  # fmt: skip
 
 
 def test_the_clock_pauses_and_changes_speed(served: Served) -> None:
@@ -125,6 +140,18 @@ def test_the_clock_pauses_and_changes_speed(served: Served) -> None:
             "two stations",
         ),
         ("post", "/api/missions", {"origin": "ws-1"}, AUTH, 422, "Field required"),
+        (
+            "post",
+            "/api/missions",
+            {"origin": "charger-1", "destination": "ws-1"},
+            AUTH,
+            400,
+            "charging station",
+        ),
+        ("post", "/api/clock", '{"speed": NaN}', AUTH, 422, "finite"),
+        ("post", "/api/clock", {"speed": 2, "t": 5}, AUTH, 409, "cannot seek"),
+        ("post", "/api/clock?token=%C3%A9", {"paused": True}, {}, 401, "token"),
+        ("get", "/api/agvs", None, {"Host": "evil.example"}, 401, "token"),
         ("post", "/api/agvs/agv-99/pause", None, AUTH, 404, "unknown AGV"),
         ("get", "/api/agvs/agv-99", None, {}, 404, "unknown AGV"),
         ("post", "/api/clock", {"speed": 500}, AUTH, 400, "between"),
@@ -139,7 +166,11 @@ def test_a_bad_request_gets_a_4xx_that_says_why_and_changes_nothing(
     with _client(served) as c:
         source = served.source
         before = source.twin.snapshot.blocked, len(source.app.sim.by_id), source.clock()["speed"]
-        r = c.request(method.upper(), path, json=body, headers=headers)
+        if isinstance(body, str):  # as sent, not as Python's JSON would write it
+            headers = {**headers, "Content-Type": "application/json"}
+            r = c.request(method.upper(), path, content=body, headers=headers)
+        else:
+            r = c.request(method.upper(), path, json=body, headers=headers)
         assert r.status_code == status, r.text
         assert says in json.dumps(r.json()["detail"])
         after = source.twin.snapshot.blocked, len(source.app.sim.by_id), source.clock()["speed"]
@@ -206,3 +237,39 @@ def test_a_replay_shows_the_history_and_refuses_actions(tmp_path) -> None:
             assert c.get("/api/clock").json()["live"] is False
     finally:
         next(served, None)
+
+
+def test_serve_refuses_a_port_in_use_before_it_prints_an_address(monkeypatch, capsys) -> None:
+    import socket
+
+    from tests.cli.test_floor_cli import run as cli
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        code, out, err = cli(monkeypatch, capsys, "serve", "--port", str(port))
+    assert code == 2 and "cannot listen" in err and "--port" in err and "token=" not in out
+
+
+def test_the_stream_refuses_other_machines_and_other_origins_without_the_token(
+    served: Served,
+) -> None:
+    ws_url = served.url.replace("http", "ws") + "/api/stream"
+    with pytest.raises(Exception, match="403"):  # a web page elsewhere the operator has open
+        connect(ws_url, origin="http://evil.example").close()  # type: ignore[arg-type]
+    with connect(ws_url + f"?token={TOKEN}", origin="http://evil.example") as ws:  # type: ignore[arg-type]
+        assert json.loads(ws.recv(timeout=10))["type"] == "hello"
+
+
+def test_a_run_that_crashed_says_so_and_refuses_to_go_on(served: Served, monkeypatch) -> None:
+    def broken() -> None:
+        raise RuntimeError("the fleet fell over")
+
+    monkeypatch.setattr(served.source.twin, "step", broken)
+    with _client(served) as c:
+        clock = wait_for(lambda: c.get("/api/clock").json()["error"] and c.get("/api/clock").json())
+        assert "fell over" in clock["error"] and clock["paused"] is True
+        r = c.post("/api/clock", json={"paused": False}, headers=AUTH)
+        assert r.status_code == 409 and "restart" in r.json()["detail"]
+        assert c.get("/api/clock").json()["paused"] is True

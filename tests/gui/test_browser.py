@@ -143,6 +143,9 @@ def test_without_the_token_the_page_is_view_only(browser, served: Served) -> Non
     page.wait_for_selector("#toast:not([hidden])")
     assert "token" in page.inner_text("#toast")
     assert served.source.twin.snapshot.blocked == frozenset()
+    page.goto(f"{served.url}/?token=from-an-earlier-run")
+    page.wait_for_selector("#readonly:not([hidden])")
+    assert "wrong or from an earlier run" in page.inner_text("#readonly")
     page.close()
 
 

@@ -13,7 +13,7 @@ from agvtwin.gui import view
 from agvtwin.physical import AgvParams
 from agvtwin.sim.engine import Setup, SimOptions, Simulation
 from agvtwin.sim.missions import listed_missions
-from agvtwin.twin.events import StateReported, ZoneBlocked
+from agvtwin.twin.events import MapUpdated, StateReported, ZoneBlocked
 from agvtwin.twin.model import AgvTwin
 from tests.planning.conftest import floor
 
@@ -33,10 +33,14 @@ def test_the_page_colours_an_agv_by_what_it_does() -> None:
     assert view.agv_state(AgvTwin("a", mission=3), 0.5) == "moving"
     assert view.agv_state(AgvTwin("a", mission=3), 0.0) == "waiting"
     assert view.agv_state(AgvTwin("a"), 0.0) == "idle"
+    assert view.agv_detail(AgvTwin("a", mission=3, speed=0.5), 100.0)["state"] == "moving"
 
 
 def test_the_log_leaves_out_state_reports_and_names_what_happened() -> None:
     assert view.event_line(1, StateReported(0.0, "a", 0, 0, 0, 0, 0, 0)) is None
+    assert view.event_line(2, MapUpdated(1.0, 1, ((3, 3),), ((3, 3),), ())) is None
+    replanned = view.event_line(3, MapUpdated(2.0, 2, ((3, 3),), ((3, 3),), ("agv-1",)))
+    assert replanned is not None and "1 AGVs replanned" in replanned["text"]
     line = view.event_line(7, ZoneBlocked(3.0, (4, 5)))
     assert line is not None and line["seq"] == 7 and "[4, 5] blocked" in line["text"]
 
@@ -54,3 +58,13 @@ def test_the_paper_planner_shows_its_waiting_zones_and_collision_areas() -> None
     name, waiting_zone, collision_area = seen[0]
     assert name in ("agv-1", "agv-2") and waiting_zone != collision_area
     assert abs(waiting_zone[1] - collision_area[1]) == 1 and waiting_zone[0] == 1  # next zone
+
+
+def test_a_twin_resumed_from_its_history_lets_its_paused_agvs_go() -> None:
+    from agvtwin.app import restart_events
+    from agvtwin.twin.events import PauseChanged
+    from agvtwin.twin.model import TwinSnapshot, apply
+
+    snap = apply(TwinSnapshot(), StateReported(1.0, "agv-1", 0, 0, 0, 0, 100, 0))
+    snap = apply(snap, PauseChanged(2.0, "agv-1", True))
+    assert PauseChanged(2.0, "agv-1", False) in restart_events(snap)

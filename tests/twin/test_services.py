@@ -85,6 +85,18 @@ def test_charging_holds_back_a_low_agv_and_sends_it_to_the_nearest_free_charger(
     assert twin.adapter.sent == [("a", "c-near")]
 
 
+def test_an_agv_an_operator_sends_charges_after_its_mission_and_not_twice() -> None:
+    twin = _twin(0.0, _agv("a", 900.0, mission=4))  # far above any reserve
+    service = ReserveCharging()
+    assert service.request("a")
+    service.step(twin)
+    assert twin.adapter.held == {"a": True} and twin.adapter.sent == []  # first its mission
+    twin.snapshot = replace(twin.snapshot, agvs=MappingProxyType({"a": _agv("a", 900.0)}))
+    service.step(twin)
+    assert twin.adapter.sent == [("a", "c-near")]
+    assert not service.request("a")  # on its way already
+
+
 def test_chargers_take_one_agv_each_and_the_lowest_charge_goes_first() -> None:
     agvs = [_agv(n, wh) for n, wh in (("a", 150.0), ("b", 120.0), ("c", 140.0))]
     twin = _twin(0.0, *agvs)

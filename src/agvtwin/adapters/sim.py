@@ -27,6 +27,7 @@ from agvtwin.twin.events import (
     Event,
     MissionAssigned,
     MissionFinished,
+    MissionWithdrawn,
     PathPlanned,
     StateReported,
     Zone,
@@ -218,6 +219,9 @@ class SimAdapter:
         if n.what == "delivered":
             self._carried[int(n.value or 0)] = (name, n.t)
             return MissionFinished(n.t, name, int(n.value or 0))
+        if n.what == "withdrawn":  # back in line, to be given again
+            self._carried.pop(int(n.value or 0), None)
+            return MissionWithdrawn(n.t, name, int(n.value or 0))
         if n.what == "charging":
             return ChargingStarted(n.t, name, str(n.value))
         if n.what == "charged":

@@ -111,7 +111,10 @@ def measure(agvs: int, seconds: float = 10.0, warm: float = 5.0) -> dict[str, An
                                                port=0, log_level="warning"))  # fmt: skip
         thread = threading.Thread(target=server.run, daemon=True)
         thread.start()
+        deadline = time.monotonic() + 60
         while not server.started:
+            if time.monotonic() > deadline or not thread.is_alive():
+                raise ParameterError("the web server did not start within 60 s")
             time.sleep(0.05)
         port = server.servers[0].sockets[0].getsockname()[1]
         source.start()

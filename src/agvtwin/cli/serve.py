@@ -5,6 +5,7 @@ from __future__ import annotations
 import ipaddress
 import os
 import secrets
+import socket
 from pathlib import Path
 from typing import Annotated
 
@@ -91,6 +92,7 @@ def serve_command(
         )
     if token is None:
         token = secrets.token_urlsafe(16)
+    _check_port(host, port)
     if replay is not None:
         source = _replay(replay, scenario, speed)
     else:
@@ -104,12 +106,26 @@ def serve_command(
     shown = "127.0.0.1" if host in ("0.0.0.0", "::") else host
     what = f"replay of {replay}" if replay is not None else f"{scenario}, live"
     console.print(f"agvtwin: {what} at [bold]http://{shown}:{port}/?token={token}[/bold]")
-    console.print(f"  API: http://{shown}:{port}/docs   (Ctrl+C stops)")
+    console.print(f"  API: http://{shown}:{port}/api (OpenAPI: /openapi.json)   Ctrl+C stops")
     source.start()
     try:
         uvicorn.run(app, host=host, port=port, log_level="warning")
     finally:
         source.stop()
+
+
+def _check_port(host: str, port: int) -> None:
+    """Refuse a port something else listens on, before the address is printed."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            s.bind((host, port))
+        except OSError as exc:
+            raise ParameterError(
+                f"cannot listen on {host}:{port} ({exc.strerror}): another agvtwin serve may "
+                "run there; stop it or give --port N"
+            ) from exc
 
 
 def _loopback(host: str) -> bool:

@@ -9,6 +9,7 @@ A :class:`Source` is what the page shows: a live run, or a recorded history play
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 from collections import deque
@@ -26,6 +27,8 @@ from agvtwin.twin.history import History
 from agvtwin.twin.model import TwinSnapshot
 from agvtwin.twin.services import Kpis
 from agvtwin.twin.vehicles import MissionInfo, Pose
+
+log = logging.getLogger(__name__)
 
 SPEEDS = (0.1, 50.0)
 """The slowest and fastest a run may go, times real time."""
@@ -226,10 +229,11 @@ class LiveRun:
                 if due:
                     try:
                         self.twin.step()
-                    except Exception as exc:  # the page must show it, not die silently
+                    except Exception as exc:  # the page shows it; the log has the traceback
                         self.error = f"{type(exc).__name__}: {exc}"
                         self.paused = True
-                        raise
+                        log.exception("the live run stopped")
+                        return
             now = time.monotonic()
             if now - window[0] >= 1.0:
                 with self.lock:
@@ -259,14 +263,20 @@ class LiveRun:
     def set_speed(self, speed: float) -> None:
         """See :meth:`Source.set_speed`."""
         with self.lock:
+            self._running()
             self.speed = check_speed(speed)
             self._reanchor()
 
     def set_paused(self, paused: bool) -> None:
         """See :meth:`Source.set_paused`."""
         with self.lock:
+            self._running()
             self.paused = paused
             self._reanchor()
+
+    def _running(self) -> None:
+        if self.error is not None:
+            raise AgvtwinError(f"the run stopped ({self.error}): restart agvtwin serve")
 
     def seek(self, t: float) -> None:
         """A live run cannot go back or forth in time."""
@@ -313,6 +323,7 @@ class LiveRun:
     def block(self, zone: Zone, blocked: bool) -> None:
         """Close a zone to AGVs (or open it again); the fleet replans."""
         with self.lock:
+            self._running()
             if blocked:
                 self.twin.block(zone)
             else:
@@ -321,14 +332,17 @@ class LiveRun:
     def add_mission(self, origin: str, destination: str) -> int:
         """A mission between two stations, released now."""
         with self.lock:
+            self._running()
             return self.twin.add_mission(origin, destination)
 
     def pause_agv(self, agv: str, paused: bool) -> None:
         """Stop an AGV where it is, or let it go on."""
         with self.lock:
+            self._running()
             self.twin.pause(agv, paused)
 
     def charge(self, agv: str) -> None:
         """Send an AGV to charge (after its mission, if it has one)."""
         with self.lock:
+            self._running()
             self.twin.charge(agv)

@@ -165,8 +165,8 @@ class ReplayRun:
         """The twin at the playback time; poses as last reported."""
         with self.lock:
             snap = self._snapshot
-            poses = [Pose(a.id, a.x, a.y, a.yaw, a.speed) for a in snap.agvs.values()]
-            return snap, poses, []
+            agvs = [snap.agvs[n] for n in self.names if n in snap.agvs]
+            return snap, [Pose(a.id, a.x, a.y, a.yaw, a.speed) for a in agvs], []
 
     def events_after(self, seq: int) -> list[dict[str, Any]]:
         """Log lines of the events applied after number ``seq`` (the last :data:`LOG_BACK`

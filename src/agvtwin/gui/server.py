@@ -18,10 +18,12 @@ import asyncio
 import hmac
 import io
 import json
+from collections.abc import Mapping
 from importlib import resources
 from typing import Annotated, Any
 
 from fastapi import Depends, FastAPI, HTTPException, Query, Request, WebSocket
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel, ConfigDict, Field
@@ -30,13 +32,16 @@ from starlette.websockets import WebSocketDisconnect
 from agvtwin.errors import AgvtwinError, ParameterError
 from agvtwin.floor.render import render_floor
 from agvtwin.gui import view
-from agvtwin.gui.live import ReadOnlyError, Source
+from agvtwin.gui.live import ReadOnlyError, Source, check_speed
 
 FRAME_SECONDS = 0.1
 """Seconds between stream frames (10 Hz)."""
 KPI_FRAMES = 5
 """Frames between KPI updates in the stream (twice a second)."""
-LOOPBACK = {"127.0.0.1", "::1", "localhost", "testclient"}
+LOOPBACK = {"127.0.0.1", "::1", "localhost"}
+"""Clients (and ``Host`` names) of this machine: they may view without the token."""
+LOG_LINES = 200
+"""Log lines at most in one frame (a burst beyond it: the oldest are left out)."""
 
 
 class _Body(BaseModel):
@@ -59,9 +64,9 @@ class ZoneRequest(_Body):
 class ClockRequest(_Body):
     """Change the clock: ``speed`` (times real time), ``paused``, or (a replay) jump to ``t``."""
 
-    speed: float | None = None
+    speed: Annotated[float, Field(allow_inf_nan=False)] | None = None
     paused: bool | None = None
-    t: float | None = None
+    t: Annotated[float, Field(allow_inf_nan=False)] | None = None
 
 
 def create_app(source: Source, token: str | None = None) -> FastAPI:
@@ -85,11 +90,22 @@ def create_app(source: Source, token: str | None = None) -> FastAPI:
         return request.headers.get("x-agvtwin-token") or request.query_params.get("token")
 
     def valid(candidate: str | None) -> bool:
-        return token is not None and candidate is not None and hmac.compare_digest(candidate, token)
+        if token is None or candidate is None:
+            return False
+        return hmac.compare_digest(candidate.encode(), token.encode())
+
+    def local(client: str, headers: Mapping[str, str]) -> bool:
+        """A client on this machine that asked for this machine by name: another web page
+        the operator has open cannot read the fleet through DNS rebinding, nor, for the
+        stream, from its own origin."""
+        if client not in LOOPBACK or _hostname(headers.get("host", "")) not in LOOPBACK:
+            return False
+        origin = headers.get("origin")
+        return origin is None or _hostname(origin.split("://")[-1]) in LOOPBACK
 
     def viewer(request: Request) -> None:
         host = request.client.host if request.client else ""
-        if host not in LOOPBACK and not valid(given_token(request)):
+        if not local(host, request.headers) and not valid(given_token(request)):
             raise HTTPException(
                 401,
                 "viewing from another machine needs the token that `agvtwin serve` printed: "
@@ -111,6 +127,12 @@ def create_app(source: Source, token: str | None = None) -> FastAPI:
             raise HTTPException(404, f"unknown AGV {agv!r}; the fleet is {', '.join(source.names)}")
         return agv
 
+    @app.exception_handler(RequestValidationError)
+    async def _malformed(request: Request, exc: RequestValidationError) -> JSONResponse:
+        # where and what, without echoing the input (a NaN in it would not even be JSON)
+        detail = [{"loc": list(e["loc"]), "msg": e["msg"], "type": e["type"]} for e in exc.errors()]
+        return JSONResponse({"detail": detail}, status_code=422)
+
     @app.exception_handler(ReadOnlyError)
     async def _read_only(request: Request, exc: ReadOnlyError) -> JSONResponse:
         return JSONResponse({"detail": str(exc)}, status_code=409)
@@ -130,7 +152,16 @@ def create_app(source: Source, token: str | None = None) -> FastAPI:
     def page() -> FileResponse:
         return FileResponse(str(static / "index.html"))
 
+    @app.get("/api", include_in_schema=False)
+    def api_page() -> FileResponse:
+        return FileResponse(str(static / "api.html"))
+
     app.mount("/static", StaticFiles(directory=str(static)), name="static")
+
+    @app.get("/api/token", dependencies=act, tags=["clock"])
+    def check_token() -> dict[str, Any]:
+        """Whether the token is the one that may act (401 if not): the page asks at start."""
+        return {"token": "valid"}
 
     @app.get("/api/floor", dependencies=see, tags=["floor"])
     def get_floor() -> dict[str, Any]:
@@ -214,9 +245,11 @@ def create_app(source: Source, token: str | None = None) -> FastAPI:
         """Pause or go on, change the speed (0.1x to 50x), or jump to a time (a replay)."""
         if body.speed is None and body.paused is None and body.t is None:
             raise HTTPException(400, "give speed, paused or t")
+        if body.t is not None and source.live:  # all checked before anything changes
+            raise ReadOnlyError("a live run cannot seek: open a recorded history with --replay")
         if body.speed is not None:
-            view_speed = float(body.speed)
-            source.set_speed(view_speed)
+            check_speed(body.speed)
+            source.set_speed(body.speed)
         if body.paused is not None:
             source.set_paused(body.paused)
         if body.t is not None:
@@ -261,12 +294,11 @@ def create_app(source: Source, token: str | None = None) -> FastAPI:
     @app.websocket("/api/stream")
     async def stream(ws: WebSocket) -> None:
         host = ws.client.host if ws.client else ""
-        candidate = ws.query_params.get("token")
-        if host not in LOOPBACK and not valid(candidate):
+        if not local(host, ws.headers) and not valid(ws.query_params.get("token")):
             await ws.close(code=1008)
             return
         await ws.accept()
-        await ws.send_json({"type": "hello", "names": list(source.names),
+        await ws.send_json({"type": "hello", "names": list(source.names), "states": view.STATES,
                             "clock": source.clock()})  # fmt: skip
         state = _StreamState()
         loop = asyncio.get_running_loop()
@@ -293,6 +325,7 @@ class _StreamState:
         self.waiting: list[Any] | None = None
         self.seq = 0
         self.rewound = 0
+        self.order: list[str] | None = None
 
 
 def _frame(source: Source, state: _StreamState) -> dict[str, Any]:
@@ -304,10 +337,10 @@ def _frame(source: Source, state: _StreamState) -> dict[str, Any]:
         "type": "frame",
         "clock": clock,
         "agvs": view.agv_rows(snap, poses, geometry, source.battery_wh),
-        "order": [p.agv for p in poses] if state.frames == 0 else None,
     }
-    if frame["order"] is None:
-        del frame["order"]
+    order = [p.agv for p in poses]
+    if order != state.order:  # the AGVs the rows are of (a replay learns of them as it goes)
+        state.order = frame["order"] = order
     changed = {}
     for name, agv in snap.agvs.items():
         if state.paths.get(name) != agv.path:
@@ -331,8 +364,16 @@ def _frame(source: Source, state: _StreamState) -> dict[str, Any]:
     lines = source.events_after(state.seq)
     if lines:
         state.seq = int(lines[-1]["seq"])
-        frame["events"] = lines[-50:]
+        frame["events"] = lines[-LOG_LINES:]
     if state.frames % KPI_FRAMES == 0:
         frame["kpis"] = view.kpis(snap, source.summary(), len(source.missions()))
     state.frames += 1
     return frame
+
+
+def _hostname(host: str) -> str:
+    """The name in a ``Host`` header or an origin: without the port and IPv6 brackets."""
+    host = host.split("/")[0].strip().lower()
+    if host.startswith("["):
+        return host[1 : host.find("]")] if "]" in host else host
+    return host.rsplit(":", 1)[0] if host.count(":") == 1 else host

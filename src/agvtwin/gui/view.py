@@ -116,6 +116,7 @@ def agv_detail(agv: AgvTwin, battery_wh: float) -> dict[str, Any]:
     out["zone"] = list(agv.zone) if agv.zone is not None else None
     out["path"] = [list(z) for z in agv.path]
     out["status"] = agv.status.value
+    out["state"] = agv_state(agv, agv.speed)
     out["state_of_charge"] = round(agv.charge_wh / battery_wh, 4) if battery_wh > 0 else None
     return out
 
@@ -126,10 +127,12 @@ def mission_detail(m: MissionInfo) -> dict[str, Any]:
 
 
 def event_line(seq: int, event: Event) -> dict[str, Any] | None:
-    """An event for the page's log (None for the frequent ones it leaves out: state reports
-    and planned paths)."""
+    """An event for the page's log (None for the frequent ones it leaves out: state reports,
+    planned paths, and map updates that replanned no AGV)."""
     if isinstance(event, StateReported | PathPlanned):
         return None
+    if isinstance(event, MapUpdated) and not event.replanned:
+        return None  # a person walking by: the page shows the closed zones as they change
     agv = getattr(event, "agv", None)
     return {"seq": seq, "t": round(event.t, 1), "type": type(event).__name__, "agv": agv,
             "text": _text(event)}  # fmt: skip
@@ -172,11 +175,6 @@ def heat(present: Mapping[Zone, float]) -> dict[str, Any]:
     """The heat map: AGV-seconds per zone, and the most in any one zone."""
     zones = [[a, b, round(s, 1)] for (a, b), s in sorted(present.items())]
     return {"zones": zones, "max": max((z[2] for z in zones), default=0.0)}
-
-
-def paths(snapshot: TwinSnapshot, names: Iterable[str]) -> dict[str, list[list[int]]]:
-    """Each AGV's planned zone path (the zones it holds, its route, the way on)."""
-    return {n: [list(z) for z in snapshot.agvs[n].path] for n in names if n in snapshot.agvs}
 
 
 def zone_list(zones: Iterable[Zone]) -> list[list[int]]:

@@ -209,6 +209,7 @@ class Closures(EngineState):
             newer = self.mission[i]
             if newer is not None and newer.id != d.mission:  # given meanwhile: back in line
                 self.waiting.appendleft(newer)
+                self.notices.append(Notice(self.t, i, "withdrawn", newer.id))
             self.mission[i] = self.by_id[d.mission]
             self.working[i] = True
             self.phase[i] = 1

@@ -267,6 +267,8 @@ class Simulation(FirstLayer, SecondLayer, Closures):
         brake |= late & (v > STILL)
         before = self.state
         command = track(before, ref, self.params, brake, self.charging)
+        if self.frozen.any():  # paused or stalled: no spin on the spot either
+            command = replace(command, omega=np.where(self.frozen, 0.0, command.omega))
         self.state = step(before, command, dt, self.params)
         self.t = self.options.start + (self.ticks + 1) * self.options.dt
         self.ticks += 1

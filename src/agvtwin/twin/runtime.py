@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agvtwin.errors import ParameterError
+from agvtwin.errors import AgvtwinError, ParameterError
 from agvtwin.floor.diff import diff_graphs
 from agvtwin.floor.graph import FloorGraph
 from agvtwin.floor.model import FloorModel
@@ -212,7 +212,12 @@ class Twin:
         self.record([PauseChanged(self._adapter.now, agv, paused)])
 
     def add_mission(self, origin: str, destination: str) -> int:
-        """An operator adds a mission between two stations; returns its id."""
+        """An operator adds a mission between two stations (not chargers); returns its id."""
+        for name in (origin, destination):
+            if name in self._chargers:
+                raise ParameterError(
+                    f"{name} is a charging station: missions go between the other stations"
+                )
         return self._adapter.add_mission(origin, destination)
 
     def charge(self, agv: str) -> None:
@@ -223,7 +228,8 @@ class Twin:
         if not charging:
             raise ParameterError("this twin runs no charging service")
         for service in charging:
-            service.request(agv)
+            if not service.request(agv):
+                raise AgvtwinError(f"{agv} is on its way to a charger or charging already")
 
     def _check_agv(self, agv: str) -> None:
         if agv not in self._snapshot.agvs:

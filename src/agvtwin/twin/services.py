@@ -151,7 +151,7 @@ class ReserveCharging:
     since: dict[str, float] = field(default_factory=dict)
     requested: set[str] = field(default_factory=set)
     """AGVs an operator asked to charge: no new missions, a charger once their mission is
-    done (see :meth:`request`)."""
+    done, and a full battery (see :meth:`request`)."""
     _distances: tuple[int, dict[str, np.ndarray[Any, Any]]] | None = None
 
     def estimate(self, agv: AgvTwin, params: AgvParams) -> float:
@@ -169,10 +169,15 @@ class ReserveCharging:
         b.error = max(b.error, abs(b.wh - agv.charge_wh))
         return b.wh
 
-    def request(self, agv: str) -> None:
-        """An operator asks for ``agv`` to charge whatever its charge: it gets no new mission
-        and goes to the nearest free charger once it has none."""
+    def request(self, agv: str) -> bool:
+        """An operator asks for ``agv`` to charge whatever its charge: it gets no new mission,
+        goes to the nearest free charger once it has none, and charges to full (or for
+        ``max_seconds``). False (and nothing changes) when it is on its way to a charger or
+        charging already."""
+        if agv in self.sent:
+            return False
         self.requested.add(agv)
+        return True
 
     def step(self, twin: TwinView) -> None:
         """Hold back, send and release AGVs (see the class docstring)."""
@@ -207,9 +212,10 @@ class ReserveCharging:
             zone = snap.agvs[name].zone
             assert zone is not None  # needy AGVs have one
             charger = min(free, key=lambda c: self._metres(twin, c, zone))
+            until = 1.0 if name in self.requested else self.target  # an operator's: to full
             try:
                 twin.adapter.send_to_charger(
-                    name, charger, self.target * params.battery_wh, self.max_seconds
+                    name, charger, until * params.battery_wh, self.max_seconds
                 )
             except AgvtwinError as exc:  # e.g. the fleet gave it work the twin has not heard of
                 log.warning("charging: cannot send %s to %s yet: %s", name, charger, exc)

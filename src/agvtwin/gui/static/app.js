@@ -3,13 +3,14 @@
 // Coordinates are zone units: column and row of the zone grid, as floats.
 "use strict";
 
-const STATES = ["idle", "moving", "waiting", "charging", "paused", "fault"];
+let STATES = ["idle", "moving", "waiting", "charging", "paused", "fault"];  // the server's, from hello
 const COLOURS = {
   idle: "#8a93a6", moving: "#1f77b4", waiting: "#e6a817",
   charging: "#2e9e48", paused: "#9467bd", fault: "#d62728",
 };
 const token = new URLSearchParams(location.search).get("token") || sessionStorage.getItem("agvtwin-token");
 if (token) sessionStorage.setItem("agvtwin-token", token);
+if (new URLSearchParams(location.search).has("token")) history.replaceState(null, "", location.pathname);
 
 const $ = (id) => document.getElementById(id);
 const canvas = $("floor");
@@ -75,6 +76,7 @@ function connect() {
 function onMessage(m) {
   if (m.type === "hello") {
     state.names = m.names;
+    if (m.states) { STATES = m.states; legend(); }
     return;
   }
   state.frames++;
@@ -112,6 +114,10 @@ function showClock(c) {
   if (document.activeElement !== speed && Number(speed.value) !== c.speed) speed.value = String(c.speed);
   const bar = $("replay-bar");
   bar.hidden = c.live;
+  if (!c.live && !state.replayOnly) {  // a replay shows what happened: no actions on it
+    state.replayOnly = true;
+    for (const id of ["add-mission", "origin", "destination", "agv-pause", "agv-resume", "agv-charge"]) $(id).disabled = true;
+  }
   if (!c.live) {
     const s = $("slider");
     s.min = c.start; s.max = c.end;
@@ -137,26 +143,35 @@ function showKpis(k) {
   $("kpi-utilisation").textContent = k.utilisation == null ? "-" : `${Math.round(100 * k.utilisation)} %`;
 }
 
+function el(tag, text, cls) {
+  const e = document.createElement(tag);
+  if (text !== undefined) e.textContent = String(text);
+  if (cls) e.className = cls;
+  return e;
+}
+
 function showBatteries() {
   const rows = state.cur || [];
   const shown = Math.min(rows.length, 60);
-  const parts = [];
+  const box = $("batteries");
+  box.replaceChildren();
   for (let i = 0; i < shown; i++) {
     const soc = rows[i][4];
-    const cls = soc < 20 ? "bar low" : soc < 40 ? "bar mid" : "bar";
-    parts.push(`<span>${state.names[i]}</span><div class="${cls}"><i style="width:${Math.min(100, soc)}%"></i></div><span>${soc.toFixed(0)} %</span>`);
+    const bar = el("div", undefined, soc < 20 ? "bar low" : soc < 40 ? "bar mid" : "bar");
+    const fill = el("i");
+    fill.style.width = `${Math.min(100, soc)}%`;
+    bar.appendChild(fill);
+    box.append(el("span", state.names[i]), bar, el("span", `${soc.toFixed(0)} %`));
   }
-  if (rows.length > shown) parts.push(`<span></span><span>and ${rows.length - shown} more</span><span></span>`);
-  $("batteries").innerHTML = parts.join("");
+  if (rows.length > shown) box.append(el("span"), el("span", `and ${rows.length - shown} more`), el("span"));
 }
 
 function addEvents(lines) {
   const list = $("events");
   for (const e of lines) {
-    const li = document.createElement("li");
+    const li = el("li");
     li.dataset.type = e.type;
-    li.innerHTML = `<time>${e.t.toFixed(1)}</time>`;
-    li.appendChild(document.createTextNode(e.text));
+    li.append(el("time", e.t.toFixed(1)), document.createTextNode(e.text));
     list.prepend(li);
   }
   while (list.children.length > 200) list.lastChild.remove();
@@ -169,17 +184,17 @@ async function showDetails() {
   box.hidden = false;
   $("details-name").textContent = name;
   try {
-    const a = await api("GET", `/api/agvs/${encodeURIComponent(name)}`);
+    const a = await api("GET", agvPath(name));
     const rows = [
-      ["status", a.status], ["zone", a.zone ? a.zone.join(", ") : "-"],
+      ["state", a.state], ["zone", a.zone ? a.zone.join(", ") : "-"],
       ["mission", a.mission ?? "-"], ["charge", `${(100 * a.state_of_charge).toFixed(1)} %`],
       ["speed", `${a.speed.toFixed(2)} m/s`], ["driven", `${a.odometer_m.toFixed(0)} m`],
       ["delivered", a.delivered], ["charger", a.charger ?? "-"],
-      ["fault", a.fault ?? "-"], ["alarm", a.alarm ?? "-"], ["path", `${a.path.length} zones`],
+      ["fault", a.fault ?? "-"], ["alarm", a.alarm ?? "-"], ["path", `${a.path.length} zone${a.path.length === 1 ? "" : "s"}`],
     ];
-    $("details-list").innerHTML = rows.map(([k, v]) => `<dt>${k}</dt><dd>${v}</dd>`).join("");
+    $("details-list").replaceChildren(...rows.flatMap(([k, v]) => [el("dt", k), el("dd", v)]));
   } catch (err) {
-    $("details-list").innerHTML = `<dt>error</dt><dd>${err.message}</dd>`;
+    $("details-list").replaceChildren(el("dt", "error"), el("dd", err.message));
   }
 }
 
@@ -378,8 +393,8 @@ function resize() {
 // ---------------------------------------------------------------------------- acting
 
 function agvAt(col, row) {
-  const rows = state.cur || [];
-  let best = null, bestD = 0.5;
+  const rows = positions(performance.now());  // where they are drawn, not the last frame
+  let best = null, bestD = 0.7;
   rows.forEach((r, i) => {
     const d = Math.hypot(r[0] - col, r[1] - row);
     if (d < bestD) { best = state.names[i]; bestD = d; }
@@ -449,29 +464,47 @@ $("mission-form").addEventListener("submit", (e) => {
   act("POST", "/api/missions", { origin, destination },
       (m) => `mission ${m.id} from ${origin} to ${destination} added`);
 });
-$("agv-pause").addEventListener("click", () => act("POST", `/api/agvs/${state.selected}/pause`, null, () => `${state.selected} paused`).then(showDetails));
-$("agv-resume").addEventListener("click", () => act("POST", `/api/agvs/${state.selected}/resume`, null, () => `${state.selected} goes on`).then(showDetails));
-$("agv-charge").addEventListener("click", () => act("POST", `/api/agvs/${state.selected}/charge`, null, () => `${state.selected} goes to charge when free`));
+const agvPath = (name, action) => `/api/agvs/${encodeURIComponent(name)}` + (action ? `/${action}` : "");
+$("agv-pause").addEventListener("click", () => act("POST", agvPath(state.selected, "pause"), null, () => `${state.selected} paused`).then(showDetails));
+$("agv-resume").addEventListener("click", () => act("POST", agvPath(state.selected, "resume"), null, () => `${state.selected} goes on`).then(showDetails));
+$("agv-charge").addEventListener("click", () => act("POST", agvPath(state.selected, "charge"), null, () => `${state.selected}: charge requested (the nearest free charger, after its mission if it has one)`));
 $("agv-close").addEventListener("click", () => { state.selected = null; showDetails(); });
 
-async function loadHeat() {
+async function loadHeat() {  // every 3 s while the heat map shows (one loop only)
+  clearTimeout(loadHeat.timer);
   if (!state.showHeat) return;
   state.heat = await api("GET", "/api/heatmap").catch(() => null);
-  setTimeout(loadHeat, 3000);
+  loadHeat.timer = setTimeout(loadHeat, 3000);
 }
 
 // ---------------------------------------------------------------------------- start
 
+function viewOnly(html) {
+  $("readonly").innerHTML = html;
+  $("readonly").hidden = false;
+  for (const id of ["pause", "speed", "add-mission", "origin", "destination", "agv-pause", "agv-resume", "agv-charge"]) $(id).disabled = true;
+}
+
+function legend() {
+  $("legend").replaceChildren(...STATES.map((s) => {
+    const e = el("span", s);
+    e.style.setProperty("--c", COLOURS[s] || "#888");
+    return e;
+  }));
+}
+
 async function start() {
-  $("legend").innerHTML = STATES.map((s) => `<span style="--c:${COLOURS[s]}">${s}</span>`).join("");
+  legend();
   if (!token) {
-    $("readonly").hidden = false;
-    for (const id of ["pause", "speed", "add-mission", "origin", "destination", "agv-pause", "agv-resume", "agv-charge"]) $(id).disabled = true;
+    viewOnly("view only: open the address <code>agvtwin serve</code> printed (with ?token=...) to act");
+  } else {
+    api("GET", "/api/token").catch(() => viewOnly(
+      "view only: this token is wrong or from an earlier run; open the address <code>agvtwin serve</code> printed"));
   }
   state.floor = await api("GET", "/api/floor");
   const stations = state.floor.stations.filter((s) => s.kind !== "charger").map((s) => s.name);
   for (const id of ["origin", "destination"]) {
-    $(id).innerHTML = stations.map((n) => `<option>${n}</option>`).join("");
+    $(id).replaceChildren(...stations.map((n) => el("option", n)));
   }
   if (stations.length > 1) $("destination").selectedIndex = 1;
   const img = new Image();
