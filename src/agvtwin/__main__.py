@@ -1,4 +1,4 @@
-"""``python -m agvtwin`` runs the command-line interface."""
+"""``python -m agvtwin``: the ``agvtwin`` command."""
 
 from agvtwin.cli import main
 

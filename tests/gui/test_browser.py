@@ -20,7 +20,7 @@ from tests.gui.conftest import TOKEN, Served, serve, wait_for
 @pytest.fixture(scope="module")
 def browser() -> Iterator[object]:
     if not Path(CHROMIUM).exists():
-        if os.environ.get("AGVTWIN_REQUIRE_BROWSER"):
+        if os.environ.get("AGVTWIN_REQUIRE_TOOLS"):
             pytest.fail(f"{CHROMIUM} is missing: install Debian's chromium package")
         pytest.skip(f"{CHROMIUM} is missing (scripts/test installs it when run as root on Debian)")
     from playwright.sync_api import sync_playwright

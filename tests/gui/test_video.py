@@ -81,7 +81,7 @@ def test_render_writes_a_gif_of_the_run(recorded, monkeypatch, capsys) -> None:
 
 def test_render_writes_an_mp4_with_ffmpeg(recorded, monkeypatch, capsys) -> None:
     if shutil.which("ffmpeg") is None:
-        if os.environ.get("AGVTWIN_REQUIRE_BROWSER"):
+        if os.environ.get("AGVTWIN_REQUIRE_TOOLS"):
             pytest.fail("ffmpeg is missing: install Debian's ffmpeg package")
         pytest.skip("ffmpeg is missing (scripts/test installs it when run as root on Debian)")
     folder, _ = recorded

@@ -1,0 +1,5 @@
+"""``instantActions`` in 2.0: as in 2.1."""
+
+from agvtwin.adapters.vda5050.v2_1.instant_actions import InstantActions
+
+__all__ = ["InstantActions"]

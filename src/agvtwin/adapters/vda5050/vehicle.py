@@ -1,0 +1,418 @@
+"""A simulated VDA 5050 vehicle: it takes orders and instant actions as the specification says,
+drives the released part of its order on the AGV physics' limits, and reports its state.
+
+No MQTT here (:mod:`agvtwin.adapters.vda5050.agv_sim` connects vehicles to a broker): a
+:class:`Vehicle` is told what arrived and asked what to send, so that its rules can be tested
+alone. It accepts an order as Figure 8 of the specification draws it (new order, update,
+stitching at the last base node, deprecated and repeated updates) and rejects the rest with
+the errors section 6.6.4 names (``validationError``, ``orderError``, ``orderUpdateError``).
+It drives straight from node to node, slowing down to stop where its path turns or its base
+ends, and turns on the spot (a differential drive); it passes through nodes on a straight line
+without stopping. It charges only on a charger.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from agvtwin.adapters.vda5050.v2_1.factsheet import (
+    AgvAction,
+    AgvGeometry,
+    Envelope2d,
+    Factsheet,
+    LoadSpecification,
+    MaxArrayLens,
+    MaxStringLens,
+    PhysicalParameters,
+    Point,
+    ProtocolFeatures,
+    ProtocolLimits,
+    Timing,
+    TypeSpecification,
+)
+from agvtwin.adapters.vda5050.v2_1.instant_actions import InstantActions
+from agvtwin.adapters.vda5050.v2_1.order import Action, Edge, Node, Order
+from agvtwin.adapters.vda5050.v2_1.state import (
+    ActionState,
+    BatteryState,
+    EdgeState,
+    Error,
+    NodeState,
+    Reference,
+    SafetyState,
+    State,
+)
+from agvtwin.adapters.vda5050.v2_1.visualization import AgvPosition, Velocity, Visualization
+from agvtwin.maneuver.trajectory import wrap as wrap_array
+from agvtwin.physical.model import AgvParams
+
+ARRIVED = 0.005
+"""Metres from a node at which the vehicle has traversed it (when its order gives no
+deviation range)."""
+CREEP = 0.05
+"""m/s it still drives at just before a node it stops on (a step never passes the node)."""
+ALIGNED = 0.01
+"""Radians of heading error under which the vehicle drives instead of turning."""
+MAX_NODES = 50
+"""The most nodes an order may hold (the factsheet says so to the master)."""
+
+
+def wrap(angle: float) -> float:
+    """An angle in [-pi, pi)."""
+    return float(wrap_array(angle))
+
+
+INSTANT = ("startPause", "stopPause", "cancelOrder", "startCharging", "stopCharging",
+           "initPosition", "stateRequest", "factsheetRequest")  # fmt: skip
+
+
+@dataclass
+class Vehicle:
+    """One simulated AGV.
+
+    Args:
+        serial: its serial number; ``manufacturer`` and ``version`` go into every header.
+        x, y, theta: its pose on map ``map_id`` (metres, radians).
+        params: its physics.
+        charge: its state of charge (0 to 1).
+        chargers: where it can charge (map coordinates).
+    """
+
+    serial: str
+    x: float
+    y: float
+    theta: float
+    map_id: str
+    params: AgvParams = field(default_factory=AgvParams)
+    charge: float = 1.0
+    chargers: Sequence[tuple[float, float]] = ()
+    manufacturer: str = "agvtwin"
+    v: float = 0.0
+    omega: float = 0.0
+    odometer: float = 0.0
+    order_id: str = ""
+    order_update_id: int = 0
+    last_node_id: str = ""
+    last_node_sequence_id: int = 0
+    nodes: list[Node] = field(default_factory=list)
+    """The order's nodes not yet traversed (base and horizon)."""
+    edges: list[Edge] = field(default_factory=list)
+    """The order's edges not yet left."""
+    actions: dict[str, ActionState] = field(default_factory=dict)
+    errors: list[Error] = field(default_factory=list)
+    paused: bool = False
+    charging: bool = False
+
+    # what arrives ---------------------------------------------------------------------------
+
+    def receive_order(self, order: Order) -> None:
+        """Take an order or an update, or reject it (Figure 8 of the specification)."""
+        problem = self._unusable(order)
+        if problem is not None:
+            self._reject("orderError", problem, order)
+            return
+        if order.order_id != self.order_id:  # a new order
+            if self._busy():
+                self._reject("orderUpdateError",
+                             "a new order while the current one still runs: cancel it first",
+                             order)  # fmt: skip
+                return
+            first = order.nodes[0]
+            if not self._near(first):
+                self._reject("orderError", f"the order begins at {first.node_id}, too far from "
+                             "where the vehicle stands", order)  # fmt: skip
+                return
+            self._take(order, stitch_at=None)
+            return
+        if order.order_update_id < self.order_update_id:
+            self._reject("orderUpdateError", f"update {order.order_update_id} is older than "
+                         f"{self.order_update_id}", order)  # fmt: skip
+            return
+        if order.order_update_id == self.order_update_id:
+            return  # sent again: ignored
+        first = order.nodes[0]
+        base_end = self._base_end()
+        if base_end is not None:  # still running: stitch at the last base node
+            if (first.node_id, first.sequence_id) != base_end:
+                self._reject("orderUpdateError", f"the update begins at {first.node_id} "
+                             f"#{first.sequence_id}, not at the last base node {base_end[0]} "
+                             f"#{base_end[1]}", order)  # fmt: skip
+                return
+        elif (first.node_id, first.sequence_id) != (self.last_node_id, self.last_node_sequence_id):
+            self._reject("orderUpdateError", f"the update begins at {first.node_id}, not at the "
+                         f"last node traversed {self.last_node_id}", order)  # fmt: skip
+            return
+        self._take(order, stitch_at=first.sequence_id)
+
+    def instant(self, message: InstantActions) -> set[str]:
+        """Carry out instant actions; returns what to send at once (``state``,
+        ``factsheet``)."""
+        send = {"state"}
+        for a in message.actions:
+            status, error = "FINISHED", None
+            if a.action_type == "startPause":
+                self.paused = True
+            elif a.action_type == "stopPause":
+                self.paused = False
+            elif a.action_type == "cancelOrder":
+                if not self.nodes and not self.edges:
+                    status, error = "FAILED", ("noOrderToCancel", "the vehicle has no order")
+                else:
+                    for s in self.actions.values():
+                        if s.action_status not in ("FINISHED", "FAILED"):
+                            s.action_status = "FAILED"
+                    self.nodes, self.edges = [], []
+            elif a.action_type == "startCharging":
+                if self.v > 0.01 or not self._on_charger():
+                    status, error = "FAILED", ("chargingError", "not standing on a charger")
+                else:
+                    self.charging = True
+            elif a.action_type == "stopCharging":
+                self.charging = False
+            elif a.action_type == "initPosition":
+                status, error = self._init_position(a)
+            elif a.action_type == "factsheetRequest":
+                send.add("factsheet")
+            elif a.action_type != "stateRequest":
+                status, error = "FAILED", ("unsupportedAction",
+                                           f"the vehicle cannot do {a.action_type!r}")  # fmt: skip
+            self.actions[a.action_id] = ActionState(action_id=a.action_id,
+                                                    action_type=a.action_type,
+                                                    action_status=status)  # fmt: skip
+            if error is not None:
+                ref = Reference(reference_key="actionId", reference_value=a.action_id)
+                self.errors.append(Error(error_type=error[0], error_level="WARNING",
+                                         error_description=error[1],
+                                         error_references=[ref]))  # fmt: skip
+        return send
+
+    # driving --------------------------------------------------------------------------------
+
+    def step(self, dt: float) -> bool:
+        """Drive for ``dt`` seconds; True when something a state reports changed (a node
+        traversed, a stop, a start)."""
+        p = self.params
+        was_driving = self.v > 0.01
+        target = self._target()
+        if self.charging:
+            self.charge = min(1.0, self.charge + p.charging_w * dt / 3600.0 / p.battery_wh)
+        used = p.idle_w * dt / 3600.0
+        if target is None or self.paused or self.charging or self.charge <= 0:
+            self.v = max(0.0, self.v - p.brake_deceleration * dt)
+            self.omega = 0.0
+        else:
+            tx, ty = target
+            heading = math.atan2(ty - self.y, tx - self.x)
+            error = wrap(heading - self.theta)
+            if abs(error) > ALIGNED and self.v < 0.05:  # turn on the spot
+                self.v = 0.0
+                turn = math.copysign(min(abs(error), p.turn_rate * dt), error)
+                self.theta = wrap(self.theta + turn)
+                self.omega = turn / dt
+            else:
+                self.theta = wrap(self.theta + error)
+                self.omega = 0.0
+                room = self._stop_distance()
+                braking = math.sqrt(max(0.0, 2 * p.brake_deceleration * 0.8 * room))
+                allowed = min(p.max_speed, max(braking, CREEP))  # the step ends on the node
+                if self.v < allowed:
+                    self.v = min(allowed, self.v + p.acceleration * dt)
+                else:
+                    self.v = max(allowed, self.v - p.brake_deceleration * dt)
+        step = min(self.v * dt, math.hypot(*self._to_next()) if target is not None else 0.0)
+        if step > 0:
+            self.x += step * math.cos(self.theta)
+            self.y += step * math.sin(self.theta)
+            self.odometer += step
+            used += p.wh_per_m * step
+        self.charge = max(0.0, self.charge - used / p.battery_wh)
+        event = self._traverse()
+        return event or (self.v > 0.01) != was_driving
+
+    # what is sent ---------------------------------------------------------------------------
+
+    def state(self, header: dict[str, object]) -> State:
+        """The state message."""
+        return State(
+            **header, order_id=self.order_id, order_update_id=self.order_update_id,
+            last_node_id=self.last_node_id, last_node_sequence_id=self.last_node_sequence_id,
+            driving=self.v > 0.01, paused=self.paused, operating_mode="AUTOMATIC",
+            node_states=[NodeState(node_id=n.node_id, sequence_id=n.sequence_id,
+                                   released=n.released) for n in self.nodes],
+            edge_states=[EdgeState(edge_id=e.edge_id, sequence_id=e.sequence_id,
+                                   released=e.released) for e in self.edges],
+            agv_position=self._position(), velocity=Velocity(vx=self.v, vy=0.0, omega=self.omega),
+            action_states=list(self.actions.values()),
+            battery_state=BatteryState(battery_charge=round(100 * self.charge, 2),
+                                       charging=self.charging),
+            errors=list(self.errors),
+            safety_state=SafetyState(e_stop="NONE", field_violation=False),
+        )  # fmt: skip
+
+    def visualization(self, header: dict[str, object]) -> Visualization:
+        """The visualization message."""
+        return Visualization(**header, agv_position=self._position(),
+                             velocity=Velocity(vx=self.v, vy=0.0, omega=self.omega))  # fmt: skip
+
+    def factsheet(self, header: dict[str, object]) -> Factsheet:
+        """The factsheet: its physics, and the limits it keeps."""
+        p, r = self.params, self.params.footprint_radius
+        return Factsheet(
+            **header,
+            type_specification=TypeSpecification(
+                series_name="agvtwin simulated AGV", agv_kinematic="DIFF", agv_class="CARRIER",
+                max_load_mass=100.0, localization_types=["NATURAL"],
+                navigation_types=["AUTONOMOUS"]),
+            physical_parameters=PhysicalParameters(
+                speed_min=0.0, speed_max=p.max_speed, acceleration_max=p.acceleration,
+                deceleration_max=p.brake_deceleration, height_min=0.3, height_max=0.3,
+                width=2 * r, length=2 * r),
+            protocol_limits=ProtocolLimits(
+                max_string_lens=MaxStringLens(id_len=64),
+                max_array_lens=MaxArrayLens(order_nodes=MAX_NODES, order_edges=MAX_NODES - 1),
+                timing=Timing(min_order_interval=0.1, min_state_interval=0.1,
+                              default_state_interval=1.0, visualization_interval=0.1)),
+            protocol_features=ProtocolFeatures(
+                optional_parameters=[],
+                agv_actions=[AgvAction(action_type=a, action_scopes=["INSTANT"]) for a in INSTANT]),
+            agv_geometry=AgvGeometry(envelopes2d=[Envelope2d(set="default", polygon_points=[
+                Point(x=r * math.cos(k * math.pi / 4), y=r * math.sin(k * math.pi / 4))
+                for k in range(8)])]),
+            load_specification=LoadSpecification(),
+        )  # fmt: skip
+
+    # helpers ----------------------------------------------------------------------------------
+
+    def _unusable(self, order: Order) -> str | None:
+        if not order.nodes:
+            return "an order needs at least one node"
+        if len(order.nodes) > MAX_NODES:
+            return f"{len(order.nodes)} nodes: the vehicle takes at most {MAX_NODES}"
+        for n in order.nodes:
+            if n.node_position is None:
+                return f"node {n.node_id} has no position: the vehicle needs one"
+            if n.node_position.map_id != self.map_id:
+                return (
+                    f"node {n.node_id} lies on map {n.node_position.map_id!r}, not {self.map_id!r}"
+                )
+        for actions in [n.actions for n in order.nodes] + [e.actions for e in order.edges]:
+            for a in actions:
+                if a.action_type not in INSTANT:
+                    return f"the vehicle cannot do the action {a.action_type!r}"
+        return None
+
+    def _reject(self, kind: str, why: str, order: Order) -> None:
+        self.errors = [
+            e for e in self.errors if e.error_type not in ("orderError", "orderUpdateError")
+        ]
+        self.errors.append(Error(
+            error_type=kind, error_level="WARNING", error_description=why,
+            error_references=[Reference(reference_key="orderId", reference_value=order.order_id),
+                              Reference(reference_key="orderUpdateId",
+                                        reference_value=str(order.order_update_id))],
+        ))  # fmt: skip
+
+    def _busy(self) -> bool:
+        running = any(s.action_status not in ("FINISHED", "FAILED") for s in self.actions.values())
+        return bool(self.nodes) or running
+
+    def _near(self, node: Node) -> bool:
+        pos = node.node_position
+        assert pos is not None  # checked in _unusable
+        reach = max(pos.allowed_deviation_xy or 0.0, 0.3)
+        return math.hypot(pos.x - self.x, pos.y - self.y) <= reach
+
+    def _base_end(self) -> tuple[str, int] | None:
+        base = [n for n in self.nodes if n.released]
+        if base:
+            return base[-1].node_id, base[-1].sequence_id
+        return None
+
+    def _take(self, order: Order, stitch_at: int | None) -> None:
+        self.errors = [
+            e for e in self.errors if e.error_type not in ("orderError", "orderUpdateError")
+        ]
+        if stitch_at is None:
+            self.order_id, self.nodes, self.edges = order.order_id, [], []
+            self.actions = {k: s for k, s in self.actions.items() if s.action_status not in
+                            ("FINISHED", "FAILED")}  # fmt: skip
+        else:  # keep the base up to the stitching node; the update replaces the rest
+            self.nodes = [n for n in self.nodes if n.sequence_id < stitch_at]
+            self.edges = [e for e in self.edges if e.sequence_id < stitch_at]
+        self.order_update_id = order.order_update_id
+        self.nodes += order.nodes
+        self.edges += order.edges
+        for n in order.nodes:
+            for a in n.actions:
+                self.actions[a.action_id] = ActionState(action_id=a.action_id,
+                                                        action_type=a.action_type,
+                                                        action_status="WAITING")  # fmt: skip
+        self._traverse()  # the first node is where it stands
+
+    def _target(self) -> tuple[float, float] | None:
+        if not self.nodes or not self.nodes[0].released:
+            return None
+        pos = self.nodes[0].node_position
+        assert pos is not None
+        return pos.x, pos.y
+
+    def _to_next(self) -> tuple[float, float]:
+        t = self._target()
+        return (t[0] - self.x, t[1] - self.y) if t is not None else (0.0, 0.0)
+
+    def _stop_distance(self) -> float:
+        """Metres to where it must stand: the next node where its path turns or its base
+        ends (nodes on a straight line are passed at speed)."""
+        x, y = self.x, self.y
+        dist, heading = 0.0, None
+        for n in self.nodes:
+            if not n.released:
+                break
+            pos = n.node_position
+            assert pos is not None
+            leg = math.hypot(pos.x - x, pos.y - y)
+            if leg > 1e-6:
+                h = math.atan2(pos.y - y, pos.x - x)
+                if heading is not None and abs(wrap(h - heading)) > 0.05:
+                    break
+                heading = h
+            dist += leg
+            x, y = pos.x, pos.y
+        return dist
+
+    def _traverse(self) -> bool:
+        """Count the nodes it has reached as traversed (with the edges before them)."""
+        changed = False
+        while self.nodes and self.nodes[0].released:
+            n = self.nodes[0]
+            pos = n.node_position
+            assert pos is not None
+            reach = max(pos.allowed_deviation_xy or 0.0, ARRIVED)
+            if math.hypot(pos.x - self.x, pos.y - self.y) > reach:
+                break
+            self.nodes.pop(0)
+            self.edges = [e for e in self.edges if e.sequence_id > n.sequence_id]
+            self.last_node_id, self.last_node_sequence_id = n.node_id, n.sequence_id
+            for a in n.actions:  # node actions: done on arrival (no load handling here)
+                self.actions[a.action_id].action_status = "FINISHED"
+            changed = True
+        return changed
+
+    def _on_charger(self) -> bool:
+        return any(math.hypot(cx - self.x, cy - self.y) < 0.3 for cx, cy in self.chargers)
+
+    def _init_position(self, a: Action) -> tuple[str, tuple[str, str] | None]:
+        values = {p.key: p.value for p in a.action_parameters or []}
+        try:
+            self.x, self.y = float(values["x"]), float(values["y"])  # type: ignore[arg-type]
+            self.theta = float(values.get("theta", self.theta))  # type: ignore[arg-type]
+        except (KeyError, TypeError, ValueError):
+            return "FAILED", ("validationError", "initPosition needs numbers x and y")
+        self.last_node_id = str(values.get("lastNodeId", self.last_node_id))
+        return "FINISHED", None
+
+    def _position(self) -> AgvPosition:
+        return AgvPosition(x=self.x, y=self.y, theta=wrap(self.theta), map_id=self.map_id,
+                           position_initialized=True)  # fmt: skip

@@ -1,0 +1,69 @@
+"""``agvtwin agv-sim``: simulated AGVs that speak VDA 5050 over an MQTT broker."""
+
+from __future__ import annotations
+
+import logging
+import signal
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from agvtwin.adapters.vda5050.agv_sim import SimulatedFleet, fleet_from_scenario
+from agvtwin.adapters.vda5050.mqtt import Broker
+from agvtwin.adapters.vda5050.orders import INTERFACE
+from agvtwin.cli.output import console as make_console
+from agvtwin.errors import ParameterError
+from agvtwin.sim.scenario import find_scenario
+
+
+def agv_sim_command(
+    broker: Annotated[
+        str, typer.Option(help="The broker: mqtt://HOST:PORT.")
+    ] = "mqtt://127.0.0.1:1883",
+    count: Annotated[
+        int | None,
+        typer.Option(help="Number of AGVs (default: the scenario's fleet).", show_default=False),
+    ] = None,
+    scenario: Annotated[
+        str, typer.Option(help="Where they start and what they are (a scenario name or file).")
+    ] = "factory-twin",
+    interface: Annotated[str, typer.Option(help="The topics' first level.")] = INTERFACE,
+    username: Annotated[
+        str | None, typer.Option(help="Broker user name.", show_default=False)
+    ] = None,
+    password_file: Annotated[
+        Path | None, typer.Option(help="A file holding the broker password.", show_default=False)
+    ] = None,
+    seconds: Annotated[
+        float | None,
+        typer.Option(
+            help="Stop after this many seconds (default: run until Ctrl+C).", show_default=False
+        ),
+    ] = None,
+) -> None:
+    """Run simulated AGVs as VDA 5050 2.1 clients: they announce themselves, take orders and
+    instant actions, drive, and report their state."""
+    if count is not None and count < 1:
+        raise ParameterError(f"--count must be at least 1, got {count}")
+    password = None
+    if password_file is not None:
+        if not password_file.is_file():
+            raise ParameterError(f"--password-file {password_file}: no such file")
+        password = password_file.read_text().strip()
+    logging.basicConfig(level=logging.WARNING, format="agv-sim: %(message)s")
+    target = Broker.parse(broker, username, password)
+    vehicles = fleet_from_scenario(find_scenario(scenario), count)
+    fleet = SimulatedFleet(target, vehicles, interface)
+    fleet.start()
+    console = make_console()
+    names = ", ".join(v.serial for v in vehicles)
+    console.print(f"agv-sim: {len(vehicles)} AGVs ({names}) on {target}, topics "
+                  f"{interface}/v2/agvtwin/SERIAL/...  (Ctrl+C stops)")  # fmt: skip
+    signal.signal(signal.SIGTERM, lambda *_: fleet._stop.set())
+    try:
+        fleet.run(seconds)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        fleet.stop()

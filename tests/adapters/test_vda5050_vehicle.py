@@ -1,0 +1,118 @@
+"""The simulated VDA 5050 vehicle: it takes orders and updates as the specification's Figure 8
+says, rejects the rest with the errors it names, drives its base and stops at its end, and
+carries out instant actions; everything it sends validates against the schema."""
+
+from __future__ import annotations
+
+from agvtwin.adapters.vda5050.orders import Headers, OrderTrack
+from agvtwin.adapters.vda5050.v2_1.instant_actions import InstantActions
+from agvtwin.adapters.vda5050.v2_1.order import Action
+from agvtwin.adapters.vda5050.vehicle import Vehicle
+from tests.adapters.test_vda5050_messages import _valid
+
+PATH = [(1, 1), (1, 2), (1, 3), (2, 3), (3, 3)]
+CENTRES = [(b + 0.5, -(a + 0.5)) for a, b in PATH]
+
+
+def _vehicle() -> Vehicle:
+    return Vehicle("agv-1", x=1.5, y=-1.5, theta=0.0, map_id="floor", chargers=[(1.5, -1.5)])
+
+
+def _run(v: Vehicle, seconds: float) -> None:
+    for _ in range(round(seconds / 0.05)):
+        v.step(0.05)
+
+
+def _errors(v: Vehicle) -> list[str]:
+    return [e.error_type for e in v.errors]
+
+
+def _instant(v: Vehicle, kind: str, **params: float) -> set[str]:
+    from agvtwin.adapters.vda5050.v2_1.order import ActionParameter
+
+    action = Action(action_type=kind, action_id=f"i-{kind}", blocking_type="HARD",
+                    action_parameters=[ActionParameter(key=k, value=x) for k, x in params.items()]
+                    or None)  # fmt: skip
+    return v.instant(InstantActions(**Headers("2.1.0", "m", "agv-1").next("instantActions"),
+                                    actions=[action]))  # fmt: skip
+
+
+def test_a_vehicle_drives_its_base_stops_at_its_end_and_keeps_the_horizon() -> None:
+    v, h, track = _vehicle(), Headers("2.1.0", "agvtwin", "agv-1"), OrderTrack("o-1", PATH[0])
+    v.receive_order(track.message(h.next("order"), PATH, CENTRES, released=2, map_id="floor"))
+    assert _errors(v) == [] and v.last_node_id == "zone-1-1"  # it stands on the first node
+    _run(v, 10.0)
+    assert v.last_node_id == "zone-1-3" and v.last_node_sequence_id == 4
+    assert (round(v.x, 2), round(v.y, 2)) == (3.5, -1.5) and v.v == 0.0  # at the base's end
+    assert [n.node_id for n in v.nodes] == ["zone-2-3", "zone-3-3"] and not v.nodes[0].released
+    state = v.state(h.next("state"))
+    _valid("2.1.0", "state", state.wire())
+    assert [e.released for e in state.edge_states] == [False, False]
+    update = track.message(h.next("order"), PATH[2:], CENTRES[2:], released=2, map_id="floor")
+    v.receive_order(update)
+    assert _errors(v) == []
+    _run(v, 15.0)  # turns at zone (1, 3) on the spot and drives on
+    assert v.last_node_id == "zone-3-3" and v.nodes == [] and v.edges == []
+    assert (round(v.x, 2), round(v.y, 2)) == (3.5, -3.5)
+
+
+def test_updates_that_do_not_stitch_or_are_old_are_rejected_and_repeats_ignored() -> None:
+    v, h, track = _vehicle(), Headers("2.1.0", "agvtwin", "agv-1"), OrderTrack("o-1", PATH[0])
+    first = track.message(h.next("order"), PATH, CENTRES, released=2, map_id="floor")
+    v.receive_order(first)
+    v.receive_order(first)  # sent again: ignored
+    assert _errors(v) == [] and v.order_update_id == 0
+    wrong = first.model_copy(update={"order_update_id": 1, "nodes": first.nodes[1:]})
+    v.receive_order(wrong)  # begins at zone (1, 2), not at the last base node (1, 3)
+    assert _errors(v) == ["orderUpdateError"] and v.order_update_id == 0
+    assert "last base node zone-1-3" in v.errors[0].error_description  # type: ignore[operator]
+    later = track.message(h.next("order"), PATH[2:], CENTRES[2:], released=1, map_id="floor")
+    v.receive_order(later)
+    assert _errors(v) == [] and v.order_update_id == 1  # a good update clears the warning
+    v.receive_order(first)  # older than the one it has
+    assert _errors(v) == ["orderUpdateError"] and v.order_update_id == 1
+
+
+def test_orders_it_cannot_take_are_rejected_with_the_errors_the_specification_names() -> None:
+    v, h = _vehicle(), Headers("2.1.0", "agvtwin", "agv-1")
+    far = OrderTrack("o-far", PATH[4]).message(h.next("order"), PATH[4:], CENTRES[4:], 0, "floor")
+    v.receive_order(far)
+    assert _errors(v) == ["orderError"] and v.order_id == ""
+    other_map = OrderTrack("o-2", PATH[0]).message(h.next("order"), PATH, CENTRES, 1, "hall-2")
+    v.receive_order(other_map)
+    assert _errors(v) == ["orderError"] and "map" in v.errors[0].error_description  # type: ignore[operator]
+    v.receive_order(OrderTrack("o-3", PATH[0]).message(h.next("order"), PATH, CENTRES, 3, "floor"))
+    assert _errors(v) == [] and v.order_id == "o-3"
+    busy = OrderTrack("o-4", PATH[0]).message(h.next("order"), PATH, CENTRES, 3, "floor")
+    v.receive_order(busy)  # a new order while o-3 runs
+    assert _errors(v) == ["orderUpdateError"] and v.order_id == "o-3"
+
+
+def test_instant_actions_pause_cancel_charge_and_ask_for_the_factsheet() -> None:
+    v, h = _vehicle(), Headers("2.1.0", "agvtwin", "agv-1")
+    assert _instant(v, "cancelOrder") == {"state"}
+    assert (
+        _errors(v) == ["noOrderToCancel"] and v.actions["i-cancelOrder"].action_status == "FAILED"
+    )
+    v.errors.clear()
+    v.receive_order(OrderTrack("o-1", PATH[0]).message(h.next("order"), PATH, CENTRES, 4, "floor"))
+    _instant(v, "startPause")
+    _run(v, 3.0)
+    assert v.paused and v.last_node_id == "zone-1-1" and v.v == 0.0
+    _instant(v, "stopPause")
+    _run(v, 2.0)
+    assert v.last_node_id != "zone-1-1"
+    _instant(v, "cancelOrder")
+    _run(v, 2.0)
+    assert v.nodes == [] and v.v == 0.0 and v.actions["i-cancelOrder"].action_status == "FINISHED"
+    _instant(v, "startCharging")  # it left the charger at (1, 1)
+    assert not v.charging and "chargingError" in _errors(v)
+    _instant(v, "initPosition", x=1.5, y=-1.5, theta=0.0)
+    _instant(v, "startCharging")
+    assert v.charging
+    assert _instant(v, "factsheetRequest") == {"state", "factsheet"}
+    _valid("2.1.0", "factsheet", v.factsheet(h.next("factsheet")).wire())
+    _valid("2.1.0", "visualization", v.visualization(h.next("visualization")).wire())
+    _valid("2.1.0", "state", v.state(h.next("state")).wire())
+    _instant(v, "dance")
+    assert "unsupportedAction" in _errors(v)
