@@ -363,3 +363,38 @@ def gui_bench(
     if out is not None:
         write_rows(out, rows, dict(machine_info()))
         console.print(f"written {out}")
+
+
+@app.command("vda5050")
+def vda5050_bench(
+    agvs: Annotated[int, typer.Option(help="Simulated AGVs (agvtwin agv-sim).")] = 200,
+    seconds: Annotated[float, typer.Option(help="Seconds to measure.")] = 20.0,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            help="Also write the figures: .json (with the machine) or .csv.", show_default=False
+        ),
+    ] = None,
+) -> None:
+    """States per second the twin takes in over a local Mosquitto, and the delay from each
+    AGV's state to the twin's update (goal: 200 AGVs, p99 under 50 ms)."""
+    from agvtwin.bench import vda5050 as bench_vda
+
+    if agvs < 1 or not seconds > 0:
+        raise ParameterError("--agvs must be at least 1 and --seconds > 0")
+    console = make_console()
+    console.print(f"machine: {describe_machine()}")
+    console.print(f"{agvs} AGVs over a local Mosquitto: bringing them up, then {seconds:g} s ...")
+    row = bench_vda.measure(agvs, seconds)
+    table = Table(title="agvtwin bench vda5050 (state 1 Hz + visualization 10 Hz per AGV; "
+                        "goal: 200 AGVs, p99 < 50 ms)")  # fmt: skip
+    for col in ("AGVs", "states/s", "delay median ms", "delay p99 ms", "delay max ms",
+                "AGVs in twin", "refused"):  # fmt: skip
+        table.add_column(col, justify="right")
+    table.add_row(*(str(row[k]) for k in ("agvs", "states_per_second", "delay_ms_median",
+                                          "delay_ms_p99", "delay_ms_max", "agvs_in_twin",
+                                          "refused")))  # fmt: skip
+    console.print(table)
+    if out is not None:
+        write_rows(out, [row], dict(machine_info()))
+        console.print(f"written {out}")
