@@ -7,6 +7,7 @@ algorithm holding the small packets back).
 
 from __future__ import annotations
 
+import os
 import shutil
 import socket
 import subprocess
@@ -38,9 +39,12 @@ def free_port() -> int:
 
 
 @contextmanager
-def local_broker(port: int | None = None) -> Iterator[tuple[str, int]]:
+def local_broker(
+    port: int | None = None, users: dict[str, str] | None = None, acl: str | None = None
+) -> Iterator[tuple[str, int]]:
     """Run Mosquitto on 127.0.0.1 (a free port unless given) while the block runs; yields
-    (host, port).
+    (host, port). With ``users`` (name: password) only they may connect; ``acl`` is the
+    text of a Mosquitto ACL file (which user may read and write which topics).
 
     Raises:
         BrokerError: when Mosquitto is missing or does not start within 10 s.
@@ -51,15 +55,23 @@ def local_broker(port: int | None = None) -> Iterator[tuple[str, int]]:
     port = port or free_port()
     with tempfile.TemporaryDirectory(prefix="agvtwin-mosquitto-") as folder:
         conf = Path(folder) / "mosquitto.conf"
-        conf.write_text(
-            f"listener {port} 127.0.0.1\n"
-            "allow_anonymous true\n"
-            "set_tcp_nodelay true\n"
-            "persistence false\n"
-            "max_queued_messages 100000\n"
-            "log_dest stderr\n"
-            "log_type error\n"
-        )
+        lines = [f"listener {port} 127.0.0.1", "set_tcp_nodelay true", "persistence false",
+                 "max_queued_messages 100000", "log_dest stderr", "log_type error"]  # fmt: skip
+        if os.geteuid() == 0:  # as root it would turn into user mosquitto, who cannot read
+            lines.append("user root")  # this folder's files
+        if users:
+            passwords = Path(folder) / "passwords"
+            passwords.touch(mode=0o600)
+            for name, password in users.items():
+                subprocess.run([shutil.which("mosquitto_passwd") or "mosquitto_passwd", "-b",
+                                str(passwords), name, password], check=True)  # fmt: skip
+            lines += ["allow_anonymous false", f"password_file {passwords}"]
+        else:
+            lines.append("allow_anonymous true")
+        if acl is not None:
+            (Path(folder) / "acl").write_text(acl)
+            lines.append(f"acl_file {Path(folder) / 'acl'}")
+        conf.write_text("\n".join(lines) + "\n")
         proc = subprocess.Popen([binary, "-c", str(conf)], stderr=subprocess.PIPE)
         try:
             deadline = time.monotonic() + 10

@@ -80,6 +80,9 @@ class Client:
         self.broker = broker
         self.subscriptions = subscriptions
         self.connected = threading.Event()
+        self.refused: str | None = None
+        """Why the broker refused the connection (bad credentials, not authorised)."""
+        self._answered = threading.Event()
         self._receiver = on_message
         self._paho = paho.Client(CallbackAPIVersion.VERSION2, client_id=client_id)
         if broker.username is not None:
@@ -104,9 +107,11 @@ class Client:
         except OSError as exc:
             raise ParameterError(f"cannot reach the MQTT broker {self.broker}: {exc}") from exc
         self._paho.loop_start()
-        if not self.connected.wait(timeout):
+        self._answered.wait(timeout)
+        if not self.connected.is_set():
             self.stop()
-            raise ParameterError(f"the MQTT broker {self.broker} did not accept the connection")
+            why = self.refused or f"no answer within {timeout:g} s"
+            raise ParameterError(f"the MQTT broker {self.broker} refused the connection: {why}")
 
     def stop(self) -> None:
         """Disconnect cleanly (the broker does not send the will) and stop the thread."""
@@ -121,11 +126,15 @@ class Client:
     def _connected(self, client: object, userdata: object, flags: object, reason: object,
                    properties: object) -> None:  # fmt: skip
         if getattr(reason, "is_failure", False):
+            self.refused = str(reason)
             log.warning("MQTT broker %s refused the connection: %s", self.broker, reason)
+            self._paho.disconnect()  # no retrying with credentials that do not work
+            self._answered.set()
             return
         for topic in self.subscriptions:
             self._paho.subscribe(topic, qos=1)
         self.connected.set()
+        self._answered.set()
 
     def _disconnected(self, client: object, userdata: object, flags: object, reason: object,
                       properties: object) -> None:  # fmt: skip
