@@ -95,6 +95,7 @@ class SimulatedFleet:
                 on_message=self._receiver(v.serial),
                 will=(self._topic(v, "connection"), broken.encode()),
                 subscriptions=(self._topic(v, "order"), self._topic(v, "instantActions")),
+                on_connect=self._announcer(v),
             )  # fmt: skip
 
     def _topic(self, v: Vehicle, name: str) -> str:
@@ -120,16 +121,19 @@ class SimulatedFleet:
 
         return arrived
 
+    def _announcer(self, v: Vehicle) -> Callable[[], None]:
+        """What the vehicle says on every (re)connection: ONLINE and its factsheet (both
+        retained: a restarted broker has lost them), then at once its state."""
+
+        def announce() -> None:  # in paho's thread: the loop sends (one thread counts headers)
+            self.inbox.put((v.serial, "connected", b""))
+
+        return announce
+
     def start(self) -> None:
-        """Connect every vehicle and announce it: ONLINE, its factsheet, its state."""
+        """Connect every vehicle (each announces itself as it connects)."""
         for v in self.vehicles.values():
-            client = self.clients[v.serial]
-            client.start()
-            online = Connection(**self.headers[v.serial].next("connection"),
-                                connection_state="ONLINE")  # fmt: skip
-            client.publish(self._topic(v, "connection"), online.encode(), "connection")
-            self._send(v, "factsheet")
-            self._send(v, "state")
+            self.clients[v.serial].start()
 
     def stop(self) -> None:
         """Say OFFLINE and disconnect (a clean end: no last will)."""
@@ -172,7 +176,13 @@ class SimulatedFleet:
                 return sent
             v = self.vehicles[serial]
             try:
-                if kind == "order":
+                if kind == "connected":  # ONLINE, the factsheet, and its state below
+                    online = Connection(**self.headers[serial].next("connection"),
+                                        connection_state="ONLINE")  # fmt: skip
+                    self.clients[serial].publish(self._topic(v, "connection"), online.encode(),
+                                                 "connection")  # fmt: skip
+                    self._send(v, "factsheet")
+                elif kind == "order":
                     v.receive_order(Order.decode(payload))
                 elif kind == "instantActions":
                     for name in v.instant(InstantActions.decode(payload)) - {"state"}:

@@ -67,6 +67,8 @@ class Client:
         will: ``(topic, payload)`` the broker publishes (retained, QoS 1) if the connection
             breaks: VDA 5050's CONNECTIONBROKEN.
         subscriptions: topic filters to subscribe to, again after each reconnection.
+        on_connect: called after each (re)connection, in paho's thread (an AGV announces
+            itself again: a restarted broker has lost its retained messages).
     """
 
     def __init__(
@@ -76,8 +78,10 @@ class Client:
         on_message: Receiver | None = None,
         will: tuple[str, bytes] | None = None,
         subscriptions: tuple[str, ...] = (),
+        on_connect: Callable[[], None] | None = None,
     ) -> None:
         self.broker = broker
+        self.on_connect = on_connect
         self.subscriptions = subscriptions
         self.connected = threading.Event()
         self.refused: str | None = None
@@ -135,6 +139,8 @@ class Client:
             self._paho.subscribe(topic, qos=1)
         self.connected.set()
         self._answered.set()
+        if self.on_connect is not None:
+            self.on_connect()
 
     def _disconnected(self, client: object, userdata: object, flags: object, reason: object,
                       properties: object) -> None:  # fmt: skip

@@ -1,0 +1,99 @@
+"""The master control's side of one AGV's order: it sends the order and its updates, resends
+each until the AGV's state acknowledges it, and tells how far the AGV has come and whether it
+rejected the order.
+
+An order message is sent with QoS 0 (section 6.2): it may be lost, or reach an AGV that is
+not listening yet. So the master resends it (a new ``headerId``, the same order and update)
+every ``resend_after`` seconds until a state reports that ``orderId`` with that
+``orderUpdateId`` or a later one; an AGV ignores an update it already has (section 6.6.4.3).
+A state whose errors name this order's id (``orderError``, ``orderUpdateError``,
+``validationError``) rejects it: the master then plans the AGV anew.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+from agvtwin.adapters.vda5050.mqtt import Client
+from agvtwin.adapters.vda5050.orders import Headers, OrderTrack, node_id
+from agvtwin.adapters.vda5050.v2_1.order import Order
+from agvtwin.adapters.vda5050.v2_1.state import State
+from agvtwin.twin.events import Zone
+
+REJECTIONS = ("orderError", "orderUpdateError", "validationError")
+
+
+@dataclass
+class OrderSender:
+    """One AGV's order, as the master sends it.
+
+    Args:
+        client: the master's MQTT connection.
+        topic: the AGV's ``order`` topic.
+        headers: the master's header counter for that AGV.
+        track: the order being built (its id and stitching node).
+        map_id: the map the nodes lie on.
+        centre: a zone's centre in map coordinates.
+        max_nodes: the most nodes an order may hold (the AGV's factsheet).
+        resend_after: seconds without acknowledgement after which the message goes again.
+    """
+
+    client: Client
+    topic: str
+    headers: Headers
+    track: OrderTrack
+    map_id: str
+    centre: Callable[[Zone], tuple[float, float]]
+    max_nodes: int | None = None
+    resend_after: float = 1.0
+    sent: Order | None = None
+    sent_at: float = 0.0
+    acknowledged: bool = True
+    resends: int = 0
+    last_node: str = ""
+    rejected: str | None = None
+    """Why the AGV rejected the order (its error's type and description), if it did."""
+    traversed: list[str] = field(default_factory=list)
+
+    def send(self, path: Sequence[Zone], released: int, now: float) -> Order:
+        """Send ``path`` (from the last base node on) with its first ``released`` zones after
+        that node released; returns the message."""
+        message = self.track.message(self.headers.next("order"), path,
+                                     [self.centre(z) for z in path], released, self.map_id,
+                                     self.max_nodes)  # fmt: skip
+        self.sent, self.sent_at, self.acknowledged = message, now, False
+        self.client.publish(self.topic, message.encode(), "order")
+        return message
+
+    def heard(self, state: State) -> None:
+        """What the AGV's state says of the order: acknowledged, progress, rejection."""
+        if self.sent is None:
+            return
+        if (
+            state.order_id == self.sent.order_id
+            and state.order_update_id >= self.sent.order_update_id
+        ):
+            self.acknowledged = True
+        if state.last_node_id and state.last_node_id != self.last_node:
+            self.last_node = state.last_node_id
+            self.traversed.append(state.last_node_id)
+        for e in state.errors:
+            refs = {r.reference_key: r.reference_value for r in e.error_references or []}
+            if e.error_type in REJECTIONS and refs.get("orderId") == self.sent.order_id:
+                self.rejected = f"{e.error_type}: {e.error_description or ''}".strip()
+                self.acknowledged = True  # answered: no point in sending it again
+
+    def tick(self, now: float) -> bool:
+        """Resend the last message if it is still not acknowledged; True if it went again."""
+        if self.sent is None or self.acknowledged or now - self.sent_at < self.resend_after:
+            return False
+        again = self.sent.model_copy(update=self.headers.next("order"))
+        self.client.publish(self.topic, again.encode(), "order")
+        self.sent_at = now
+        self.resends += 1
+        return True
+
+    def reached(self, zone: Zone) -> bool:
+        """Whether the AGV has traversed the node of ``zone`` (in this order)."""
+        return node_id(zone) in self.traversed
