@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import queue
+import time
 
 import pytest
 
@@ -71,10 +72,16 @@ def test_the_listener_hears_states_over_a_broker_and_refuses_bad_ones(broker) ->
     v, h = Vehicle("agv-1", 1.5, -1.5, 0.0, "floor"), Headers("2.1.0", "agvtwin", "agv-1")
     state_topic = topic("uagv", "v2", "agvtwin", "agv-1", "state")
     agv.publish(state_topic, b"{broken", "state")
-    agv.publish(state_topic, _state(v, h).encode(), "state")
+    odd = _state(v, h).model_copy(update={"timestamp": "yesterday"})  # decodes, cannot be read
+    agv.publish(state_topic, odd.encode(), "state")
+    agv.publish(state_topic, _state(v, h).encode(), "state")  # still heard after both
     events = got.get(timeout=5)
     assert isinstance(events[0], StateReported) and events[0].agv == "agv-1"
-    assert listener.counts["refused"] == 1 and listener.counts["state"] == 1
+    deadline = time.monotonic() + 5
+    while listener.counts["state"] < 1 and time.monotonic() < deadline:
+        time.sleep(0.01)  # counted just after delivery
+    assert listener.counts["refused"] == 2 and listener.counts["state"] == 1
+    assert got.empty()
     assert 0 <= listener.delays[0] < 1.0
     agv.stop()
     listener.stop()

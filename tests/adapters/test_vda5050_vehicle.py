@@ -62,7 +62,8 @@ def test_updates_that_do_not_stitch_or_are_old_are_rejected_and_repeats_ignored(
     v.receive_order(first)
     v.receive_order(first)  # sent again: ignored
     assert _errors(v) == [] and v.order_update_id == 0
-    wrong = first.model_copy(update={"order_update_id": 1, "nodes": first.nodes[1:]})
+    other = OrderTrack("o-1", PATH[1], update_id=0, last_base_seq=2)
+    wrong = other.message(h.next("order"), PATH[1:], CENTRES[1:], released=1, map_id="floor")
     v.receive_order(wrong)  # begins at zone (1, 2), not at the last base node (1, 3)
     assert _errors(v) == ["orderUpdateError"] and v.order_update_id == 0
     assert "last base node zone-1-3" in v.errors[0].error_description  # type: ignore[operator]
@@ -116,3 +117,32 @@ def test_instant_actions_pause_cancel_charge_and_ask_for_the_factsheet() -> None
     _valid("2.1.0", "state", v.state(h.next("state")).wire())
     _instant(v, "dance")
     assert "unsupportedAction" in _errors(v)
+
+
+def test_a_malformed_order_is_a_validation_error_and_an_accepted_one_ends_it() -> None:
+    v, h, track = _vehicle(), Headers("2.1.0", "agvtwin", "agv-1"), OrderTrack("o-1", PATH[0])
+    good = track.message(h.next("order"), PATH, CENTRES, released=2, map_id="floor")
+    for broken in (
+        good.model_copy(update={"edges": good.edges[:-1]}),  # edges do not join the nodes
+        good.model_copy(update={"nodes": [good.nodes[0].model_copy(update={"sequence_id": 1}),
+                                          *good.nodes[1:]]}),  # sequence ids do not count up
+        good.model_copy(update={"nodes": [n.model_copy(update={"released": k != 1})
+                                          for k, n in enumerate(good.nodes)]}),  # a gap
+    ):  # fmt: skip
+        v.receive_order(broken)
+        assert _errors(v) == ["validationError"] and v.order_id == ""
+    v.receive_order(good)
+    assert _errors(v) == [] and v.order_id == "o-1"
+
+
+def test_an_update_keeps_the_stitching_node_as_first_sent_and_turning_counts_as_driving() -> None:
+    v, h, track = _vehicle(), Headers("2.1.0", "agvtwin", "agv-1"), OrderTrack("o-1", PATH[0])
+    v.receive_order(track.message(h.next("order"), PATH, CENTRES, released=2, map_id="floor"))
+    stitch = next(n for n in v.nodes if n.node_id == "zone-1-3")
+    update = track.message(h.next("order"), PATH[2:], CENTRES[2:], released=2, map_id="floor")
+    v.receive_order(update)
+    assert [n for n in v.nodes if n.node_id == "zone-1-3"] == [stitch]  # not the update's copy
+    assert [n.sequence_id for n in v.nodes] == [2, 4, 6, 8]
+    _run(v, 6.0)  # at zone (1, 3) it turns on the spot to go south
+    turning = [v.step(0.05) or v.state(h.next("state")).driving for _ in range(10)]
+    assert any(turning)

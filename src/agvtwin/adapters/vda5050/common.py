@@ -14,7 +14,9 @@ class Message(BaseModel):
     """A VDA 5050 object: snake_case in Python, camelCase on the wire; fields the version
     does not know are ignored when read (the specification lets vehicles add their own)."""
 
-    model_config = ConfigDict(alias_generator=to_camel, populate_by_name=True, extra="ignore")
+    model_config = ConfigDict(
+        alias_generator=to_camel, populate_by_name=True, extra="ignore", allow_inf_nan=False
+    )
 
     def wire(self) -> dict[str, Any]:
         """The object as JSON-ready data: camelCase, fields left unset left out."""

@@ -18,6 +18,7 @@ import logging
 import math
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -40,6 +41,9 @@ from agvtwin.twin.events import (
 )
 
 log = logging.getLogger(__name__)
+
+DELAYS_KEPT = 100_000
+"""Delays kept for the figures (at 200 states a second: the last eight minutes)."""
 
 
 @dataclass
@@ -119,8 +123,8 @@ class StateListener:
     ) -> None:
         self.mapper, self.deliver = mapper, deliver
         self.start_time = time.monotonic()
-        self.delays: list[float] = []
-        """Seconds from each state's timestamp to its events' delivery."""
+        self.delays: deque[float] = deque(maxlen=DELAYS_KEPT)
+        """Seconds from each state's timestamp to its events' delivery (the latest ones)."""
         self.counts = {"state": 0, "connection": 0, "refused": 0}
         self._lock = threading.Lock()
         self.client = Client(broker, f"agvtwin-master-{id(self)}", self._message,
@@ -141,15 +145,17 @@ class StateListener:
         try:
             if kind == "state":
                 s = State.decode(payload)
-                events = self.mapper.state(t, s)
-                self.deliver(events)
-                delay = datetime.now(UTC) - parse_timestamp(s.timestamp)
+                sent = parse_timestamp(s.timestamp)  # a state whose time cannot be read: refused
+                self.deliver(self.mapper.state(t, s))
+                delay = datetime.now(UTC) - sent
                 with self._lock:
                     self.delays.append(delay.total_seconds())
                     self.counts["state"] += 1
             elif kind == "connection":
                 self.deliver(self.mapper.connection(t, Connection.decode(payload)))
-                self.counts["connection"] += 1
-        except (ValidationError, json.JSONDecodeError, UnicodeDecodeError) as exc:
-            self.counts["refused"] += 1
+                with self._lock:
+                    self.counts["connection"] += 1
+        except (ValidationError, json.JSONDecodeError, UnicodeDecodeError, ValueError) as exc:
+            with self._lock:
+                self.counts["refused"] += 1
             log.warning("refused a %s message on %s: %s", kind, topic, str(exc).splitlines()[0])

@@ -63,6 +63,7 @@ class OrderSender:
                                      [self.centre(z) for z in path], released, self.map_id,
                                      self.max_nodes)  # fmt: skip
         self.sent, self.sent_at, self.acknowledged = message, now, False
+        self.rejected = None
         self.client.publish(self.topic, message.encode(), "order")
         return message
 
@@ -80,7 +81,12 @@ class OrderSender:
             self.traversed.append(state.last_node_id)
         for e in state.errors:
             refs = {r.reference_key: r.reference_value for r in e.error_references or []}
-            if e.error_type in REJECTIONS and refs.get("orderId") == self.sent.order_id:
+            update = refs.get("orderUpdateId", str(self.sent.order_update_id))
+            if (
+                e.error_type in REJECTIONS
+                and refs.get("orderId") == self.sent.order_id
+                and update == str(self.sent.order_update_id)
+            ):
                 self.rejected = f"{e.error_type}: {e.error_description or ''}".strip()
                 self.acknowledged = True  # answered: no point in sending it again
 

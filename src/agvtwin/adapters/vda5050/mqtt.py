@@ -132,9 +132,10 @@ class Client:
         if getattr(reason, "is_failure", False):
             self.refused = str(reason)
             log.warning("MQTT broker %s refused the connection: %s", self.broker, reason)
-            self._paho.disconnect()  # no retrying with credentials that do not work
-            self._answered.set()
-            return
+            if not self._answered.is_set():  # at start: no retrying with credentials that fail
+                self._paho.disconnect()
+                self._answered.set()
+            return  # later (a broker restarting, say): paho keeps trying
         for topic in self.subscriptions:
             self._paho.subscribe(topic, qos=1)
         self.connected.set()
@@ -148,5 +149,9 @@ class Client:
         log.info("MQTT connection to %s lost (%s); reconnecting", self.broker, reason)
 
     def _message(self, client: object, userdata: object, message: paho.MQTTMessage) -> None:
-        if self._receiver is not None:
+        if self._receiver is None:
+            return
+        try:
             self._receiver(message.topic, bytes(message.payload))
+        except Exception:  # one bad message must not end the connection's thread
+            log.exception("a message on %s could not be handled", message.topic)

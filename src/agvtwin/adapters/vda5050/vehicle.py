@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from itertools import pairwise
 
 from agvtwin.adapters.vda5050.v2_1.factsheet import (
     AgvAction,
@@ -64,6 +65,8 @@ def wrap(angle: float) -> float:
     return float(wrap_array(angle))
 
 
+ORDER_WARNINGS = ("validationError", "orderError", "orderUpdateError")
+"""The warnings an accepted order ends (section 6.6.4)."""
 INSTANT = ("startPause", "stopPause", "cancelOrder", "startCharging", "stopCharging",
            "initPosition", "stateRequest", "factsheetRequest")  # fmt: skip
 
@@ -109,6 +112,10 @@ class Vehicle:
 
     def receive_order(self, order: Order) -> None:
         """Take an order or an update, or reject it (Figure 8 of the specification)."""
+        malformed = _malformed(order)
+        if malformed is not None:
+            self._reject("validationError", malformed, order)
+            return
         problem = self._unusable(order)
         if problem is not None:
             self._reject("orderError", problem, order)
@@ -238,7 +245,8 @@ class Vehicle:
         return State(
             **header, order_id=self.order_id, order_update_id=self.order_update_id,
             last_node_id=self.last_node_id, last_node_sequence_id=self.last_node_sequence_id,
-            driving=self.v > 0.01, paused=self.paused, operating_mode="AUTOMATIC",
+            driving=self.v > 0.01 or self.omega != 0.0, paused=self.paused,
+            operating_mode="AUTOMATIC",
             node_states=[NodeState(node_id=n.node_id, sequence_id=n.sequence_id,
                                    released=n.released) for n in self.nodes],
             edge_states=[EdgeState(edge_id=e.edge_id, sequence_id=e.sequence_id,
@@ -286,8 +294,6 @@ class Vehicle:
     # helpers ----------------------------------------------------------------------------------
 
     def _unusable(self, order: Order) -> str | None:
-        if not order.nodes:
-            return "an order needs at least one node"
         if len(order.nodes) > MAX_NODES:
             return f"{len(order.nodes)} nodes: the vehicle takes at most {MAX_NODES}"
         for n in order.nodes:
@@ -304,9 +310,7 @@ class Vehicle:
         return None
 
     def _reject(self, kind: str, why: str, order: Order) -> None:
-        self.errors = [
-            e for e in self.errors if e.error_type not in ("orderError", "orderUpdateError")
-        ]
+        self.errors = [e for e in self.errors if e.error_type not in ORDER_WARNINGS]
         self.errors.append(Error(
             error_type=kind, error_level="WARNING", error_description=why,
             error_references=[Reference(reference_key="orderId", reference_value=order.order_id),
@@ -331,20 +335,19 @@ class Vehicle:
         return None
 
     def _take(self, order: Order, stitch_at: int | None) -> None:
-        self.errors = [
-            e for e in self.errors if e.error_type not in ("orderError", "orderUpdateError")
-        ]
+        self.errors = [e for e in self.errors if e.error_type not in ORDER_WARNINGS]
         if stitch_at is None:
             self.order_id, self.nodes, self.edges = order.order_id, [], []
             self.actions = {k: s for k, s in self.actions.items() if s.action_status not in
                             ("FINISHED", "FAILED")}  # fmt: skip
-        else:  # keep the base up to the stitching node; the update replaces the rest
-            self.nodes = [n for n in self.nodes if n.sequence_id < stitch_at]
+        else:  # the base up to the stitching node stays as first sent; the update adds on
+            self.nodes = [n for n in self.nodes if n.sequence_id <= stitch_at]
             self.edges = [e for e in self.edges if e.sequence_id < stitch_at]
         self.order_update_id = order.order_update_id
-        self.nodes += order.nodes
+        new = order.nodes if stitch_at is None else order.nodes[1:]
+        self.nodes += new
         self.edges += order.edges
-        for n in order.nodes:
+        for n in new:
             for a in n.actions:
                 self.actions[a.action_id] = ActionState(action_id=a.action_id,
                                                         action_type=a.action_type,
@@ -416,3 +419,31 @@ class Vehicle:
     def _position(self) -> AgvPosition:
         return AgvPosition(x=self.x, y=self.y, theta=wrap(self.theta), map_id=self.map_id,
                            position_initialized=True)  # fmt: skip
+
+
+def _malformed(order: Order) -> str | None:
+    """What makes an order malformed (a ``validationError``), if anything: no nodes, edges
+    that do not join its nodes one after the other, sequence ids that do not count up by one
+    from node to edge to node, or a released part that is not one piece from the start."""
+    nodes, edges = order.nodes, order.edges
+    if not nodes:
+        return "an order needs at least one node"
+    if len(edges) != len(nodes) - 1:
+        return f"{len(nodes)} nodes need {len(nodes) - 1} edges, not {len(edges)}"
+    first = nodes[0].sequence_id
+    for k, n in enumerate(nodes):
+        if n.sequence_id != first + 2 * k:
+            return f"node {n.node_id} has sequenceId {n.sequence_id}, not {first + 2 * k}"
+    for k, e in enumerate(edges):
+        if e.sequence_id != first + 2 * k + 1:
+            return f"edge {e.edge_id} has sequenceId {e.sequence_id}, not {first + 2 * k + 1}"
+        if (e.start_node_id, e.end_node_id) != (nodes[k].node_id, nodes[k + 1].node_id):
+            return f"edge {e.edge_id} does not join {nodes[k].node_id} to {nodes[k + 1].node_id}"
+    if not nodes[0].released:
+        return "the first node of an order must be released"
+    flags: list[bool] = [nodes[0].released]
+    for e, n in zip(edges, nodes[1:], strict=True):
+        flags += [e.released, n.released]
+    if any(later and not earlier for earlier, later in pairwise(flags)):
+        return "a released node or edge follows one that is not released"
+    return None
