@@ -94,6 +94,13 @@ def test_simulated_agvs_on_a_broker_take_an_order_drive_it_and_refuse_bad_messag
             )
 
         assert _until(got, refused).order_id == "o-1"  # it keeps its order
+        master.publish(order_topic, b" " * 1_500_000, "order")  # too big to read
+
+        def too_big(t: str, p: bytes) -> bool:
+            s = State.decode(p) if t.endswith("agv-1/state") else None
+            return s is not None and any("msgLen" in (e.error_description or "") for e in s.errors)
+
+        _until(got, too_big)
         proc.kill()  # no goodbye: the broker sends the will
 
         def broken(t: str, p: bytes) -> bool:

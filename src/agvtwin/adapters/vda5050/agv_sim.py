@@ -11,7 +11,6 @@ with a ``validationError`` in the vehicle's state, and logged.
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 import queue
@@ -40,6 +39,8 @@ DT = 0.05
 STATE_EVERY = 1.0
 """Seconds between state messages when nothing changes."""
 VISUALIZATION_EVERY = 0.1
+MAX_MESSAGE = 1_000_000
+"""Bytes a message to a simulated AGV may have (its factsheet says so: ``msgLen``)."""
 
 
 def fleet_from_scenario(scenario: Path, count: int | None = None) -> list[Vehicle]:
@@ -83,7 +84,8 @@ class SimulatedFleet:
     ) -> None:
         self.vehicles = {v.serial: v for v in vehicles}
         self.interface, self.speed = interface, speed
-        self.inbox: queue.Queue[tuple[str, str, bytes]] = queue.Queue()
+        self.inbox: queue.Queue[tuple[str, str, bytes | int]] = queue.Queue()
+        """(serial, topic kind, payload, or the size of one too long to read)."""
         self.headers = {v.serial: Headers(VERSION, v.manufacturer, v.serial) for v in vehicles}
         self.clients: dict[str, Client] = {}
         self._stop = threading.Event()
@@ -117,7 +119,9 @@ class SimulatedFleet:
         """What the vehicle's client does with a message: queue it for the loop."""
 
         def arrived(topic_name: str, payload: bytes) -> None:
-            self.inbox.put((serial, topic_name.rsplit("/", 1)[-1], payload))
+            kind = topic_name.rsplit("/", 1)[-1]
+            too_long = len(payload) > MAX_MESSAGE  # refused unread: it would stall the loop
+            self.inbox.put((serial, kind, len(payload) if too_long else payload))
 
         return arrived
 
@@ -176,6 +180,10 @@ class SimulatedFleet:
                 return sent
             v = self.vehicles[serial]
             try:
+                if isinstance(payload, int):
+                    raise ValueError(
+                        f"{payload} bytes: at most {MAX_MESSAGE} (the factsheet's msgLen)"
+                    )
                 if kind == "connected":  # ONLINE, the factsheet, and its state below
                     online = Connection(**self.headers[serial].next("connection"),
                                         connection_state="ONLINE")  # fmt: skip
@@ -187,7 +195,7 @@ class SimulatedFleet:
                 elif kind == "instantActions":
                     for name in v.instant(InstantActions.decode(payload)) - {"state"}:
                         self._send(v, name)
-            except (ValidationError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+            except (ValidationError, ValueError, UnicodeDecodeError) as exc:
                 why = str(exc).splitlines()[0][:200]
                 log.warning("%s: refused a %s message: %s", serial, kind, why)
                 v.errors = [e for e in v.errors if e.error_type != "validationError"]

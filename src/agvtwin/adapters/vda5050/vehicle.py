@@ -278,7 +278,7 @@ class Vehicle:
                 deceleration_max=p.brake_deceleration, height_min=0.3, height_max=0.3,
                 width=2 * r, length=2 * r),
             protocol_limits=ProtocolLimits(
-                max_string_lens=MaxStringLens(id_len=64),
+                max_string_lens=MaxStringLens(id_len=64, msg_len=1_000_000),
                 max_array_lens=MaxArrayLens(order_nodes=MAX_NODES, order_edges=MAX_NODES - 1),
                 timing=Timing(min_order_interval=0.1, min_state_interval=0.1,
                               default_state_interval=1.0, visualization_interval=0.1)),
