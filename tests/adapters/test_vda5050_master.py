@@ -38,6 +38,24 @@ def _agv_sim(b: Broker) -> subprocess.Popen[bytes]:
     )  # fmt: skip
 
 
+def _master(b: Broker) -> tuple[Client, queue.Queue[bytes]]:
+    """The master's connection, hearing agv-1's states."""
+    states: queue.Queue[bytes] = queue.Queue()
+    client = Client(b, "master", lambda t, p: states.put(p),
+                    subscriptions=(topic("uagv", "v2", "agvtwin", "agv-1", "state"),))  # fmt: skip
+    client.start()
+    return client, states
+
+
+def _sender(client: Client, floor, order_id: str, start) -> OrderSender:
+    """An order sender for agv-1 on the example floor."""
+    return OrderSender(client, topic("uagv", "v2", "agvtwin", "agv-1", "order"),
+                       Headers("2.1.0", "agvtwin", "agv-1"), OrderTrack(order_id, start),
+                       "example-factory",
+                       lambda z: tuple(float(c) for c in floor.graph.geometry.centres(*z)),
+                       resend_after=0.5)  # fmt: skip
+
+
 def _run(sender: OrderSender, states: queue.Queue[bytes], until, seconds: float = 30.0) -> None:
     deadline = time.monotonic() + seconds
     while time.monotonic() < deadline:
@@ -52,15 +70,9 @@ def _run(sender: OrderSender, states: queue.Queue[bytes], until, seconds: float 
 def test_an_order_is_resent_until_acknowledged_and_updates_take_the_agv_to_its_end(broker) -> None:
     b = Broker(*broker)
     setup, floor = _floor()
-    states: queue.Queue[bytes] = queue.Queue()
-    client = Client(b, "master", lambda t, p: states.put(p),
-                    subscriptions=(topic("uagv", "v2", "agvtwin", "agv-1", "state"),))  # fmt: skip
-    client.start()
-    centre = lambda z: tuple(float(c) for c in floor.graph.geometry.centres(*z))  # noqa: E731
+    client, states = _master(b)
     route = _route(setup, floor, 5)
-    sender = OrderSender(client, topic("uagv", "v2", "agvtwin", "agv-1", "order"),
-                         Headers("2.1.0", "agvtwin", "agv-1"), OrderTrack("o-1", route[0]),
-                         "example-factory", centre, resend_after=0.5)  # fmt: skip
+    sender = _sender(client, floor, "o-1", route[0])
     sender.send(route, released=2, now=time.monotonic())  # nobody listens yet: lost
     time.sleep(1.0)
     proc = _agv_sim(b)
@@ -80,17 +92,11 @@ def test_an_order_is_resent_until_acknowledged_and_updates_take_the_agv_to_its_e
 def test_an_order_the_agv_rejects_is_known_as_rejected(broker) -> None:
     b = Broker(*broker)
     setup, floor = _floor()
-    states: queue.Queue[bytes] = queue.Queue()
-    client = Client(b, "master", lambda t, p: states.put(p),
-                    subscriptions=(topic("uagv", "v2", "agvtwin", "agv-1", "state"),))  # fmt: skip
-    client.start()
+    client, states = _master(b)
     proc = _agv_sim(b)
     try:
         far = _route(setup, floor, 8)[5:]  # begins three zones away from the AGV
-        centre = lambda z: tuple(float(c) for c in floor.graph.geometry.centres(*z))  # noqa: E731
-        sender = OrderSender(client, topic("uagv", "v2", "agvtwin", "agv-1", "order"),
-                             Headers("2.1.0", "agvtwin", "agv-1"), OrderTrack("o-far", far[0]),
-                             "example-factory", centre, resend_after=0.5)  # fmt: skip
+        sender = _sender(client, floor, "o-far", far[0])
         time.sleep(2.0)  # the AGV is up
         sender.send(far, released=1, now=time.monotonic())
         _run(sender, states, lambda: sender.rejected is not None)
@@ -122,11 +128,8 @@ def test_after_a_broker_restart_both_sides_reconnect_and_the_order_completes_onc
 
     watched = tuple(topic("uagv", "v2", "agvtwin", "agv-1", k) for k in ("state", "connection"))
     client = Client(b, "master", received, subscriptions=watched)
-    centre = lambda z: tuple(float(c) for c in floor.graph.geometry.centres(*z))  # noqa: E731
     route = _route(setup, floor, 7)
-    sender = OrderSender(client, topic("uagv", "v2", "agvtwin", "agv-1", "order"),
-                         Headers("2.1.0", "agvtwin", "agv-1"), OrderTrack("o-1", route[0]),
-                         "example-factory", centre, resend_after=0.5)  # fmt: skip
+    sender = _sender(client, floor, "o-1", route[0])
     with local_broker(port):
         client.start()
         proc = _agv_sim(b)

@@ -65,14 +65,12 @@ def measure(
                     raise RuntimeError(f"agv-sim did not bring up {agvs} AGVs: {err[-500:]}")
                 time.sleep(0.1)
             time.sleep(warm)
-            with listener._lock:
-                listener.delays.clear()
-                before = listener.counts["state"]
+            _, before = listener.figures(reset=True)
             t0 = time.monotonic()
             time.sleep(seconds)
-            with listener._lock:
-                delays = np.array(listener.delays) * 1000.0
-                states = listener.counts["state"] - before
+            recorded, after = listener.figures()
+            delays = np.array(recorded) * 1000.0
+            states = after - before
             wall = time.monotonic() - t0
         finally:
             sim.terminate()

@@ -60,7 +60,7 @@ def agv_sim_command(
     names = ", ".join(v.serial for v in vehicles)
     console.print(f"agv-sim: {len(vehicles)} AGVs ({names}) on {target}, topics "
                   f"{interface}/v2/agvtwin/SERIAL/...  (Ctrl+C stops)")  # fmt: skip
-    signal.signal(signal.SIGTERM, lambda *_: fleet._stop.set())
+    signal.signal(signal.SIGTERM, lambda *_: fleet.halt())
     try:
         fleet.run(seconds)
     except KeyboardInterrupt:

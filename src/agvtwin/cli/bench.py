@@ -34,6 +34,16 @@ app = typer.Typer(
 AWS_MAP = "maps/aws_small_warehouse/002/map.yaml"
 
 
+def _fleet_sizes(agvs: str) -> list[int]:
+    """The fleet sizes of an ``--agvs 10,100,1000`` option."""
+    try:
+        return [int(a) for a in agvs.split(",") if a.strip()]
+    except ValueError as exc:
+        raise ParameterError(
+            f"--agvs takes whole numbers separated by commas, got {agvs!r}"
+        ) from exc
+
+
 def write_rows(path: Path, rows: list[dict[str, object]], meta: dict[str, object]) -> None:
     """Results as JSON (with the machine) or CSV, by the file's suffix."""
     if path.suffix.lower() == ".csv":
@@ -283,12 +293,7 @@ def sim_bench(
     ] = None,
 ) -> None:
     """Real-time factor of the physical layer and of the whole stack (200 x 200 zones)."""
-    try:
-        sizes = [int(a) for a in agvs.split(",") if a.strip()]
-    except ValueError as exc:
-        raise ParameterError(
-            f"--agvs takes whole numbers separated by commas, got {agvs!r}"
-        ) from exc
+    sizes = _fleet_sizes(agvs)
     if not sizes or min(sizes) < 1:
         raise ParameterError(f"--agvs needs fleet sizes of at least 1, got {agvs!r}")
     if not duration > 0:
@@ -335,12 +340,7 @@ def gui_bench(
     500 AGVs), the time each drawing takes, and the stream's rate and size."""
     from agvtwin.bench import gui as bench_gui
 
-    try:
-        sizes = [int(a) for a in agvs.split(",") if a.strip()]
-    except ValueError as exc:
-        raise ParameterError(
-            f"--agvs takes whole numbers separated by commas, got {agvs!r}"
-        ) from exc
+    sizes = _fleet_sizes(agvs)
     if not sizes or min(sizes) < 1 or not seconds > 0:
         raise ParameterError("--agvs needs fleet sizes of at least 1 and --seconds > 0")
     console = make_console()

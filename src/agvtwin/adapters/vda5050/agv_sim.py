@@ -139,6 +139,10 @@ class SimulatedFleet:
         for v in self.vehicles.values():
             self.clients[v.serial].start()
 
+    def halt(self) -> None:
+        """Make :meth:`run` return (from a signal handler, say)."""
+        self._stop.set()
+
     def stop(self) -> None:
         """Say OFFLINE and disconnect (a clean end: no last will)."""
         self._stop.set()

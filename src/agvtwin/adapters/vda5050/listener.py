@@ -135,6 +135,15 @@ class StateListener:
         """Connect and listen."""
         self.client.start()
 
+    def figures(self, reset: bool = False) -> tuple[list[float], int]:
+        """The delays recorded (seconds) and the states taken in so far; ``reset`` starts
+        the record afresh."""
+        with self._lock:
+            out = list(self.delays), self.counts["state"]
+            if reset:
+                self.delays.clear()
+            return out
+
     def stop(self) -> None:
         """Stop listening."""
         self.client.stop()
