@@ -49,15 +49,10 @@ from agvtwin.physical.control import track
 from agvtwin.physical.model import fleet, step
 from agvtwin.physical.safety import Discs, contacts, obstacle_contacts, safety_stops
 from agvtwin.physical.sensor import RangeScan, scan
-from agvtwin.planning.lattice import UNREACHABLE, Lattice, lattice_of
-from agvtwin.planning.lifelong import (
-    DistanceTables,
-)
+from agvtwin.planning.lattice import Lattice, lattice_of
 from agvtwin.sim.closures import Closures
 from agvtwin.sim.first_layer import FirstLayer
 from agvtwin.sim.link import Link
-from agvtwin.sim.missions import Mission
-from agvtwin.sim.reservations import Reservations
 from agvtwin.sim.second_layer import SecondLayer
 from agvtwin.sim.state import (
     DONE,
@@ -76,7 +71,6 @@ from agvtwin.sim.state import (
     Setup,
     SimOptions,
 )
-from agvtwin.sim.traffic import parking_zones
 
 __all__ = [
     "IDLE",
@@ -122,51 +116,8 @@ class Simulation(FirstLayer, SecondLayer, Closures):
         headroom the turn's own profile keeps (it slows down to that within the turn)."""
         self.reach = params.footprint_radius + TRACKING
         """How far an AGV reaches from its path: its footprint plus the tracking error."""
-        n = len(setup.starts)
-        self.n = n
-        self.stations = {
-            name: self._vertex(z, f"station {name}") for name, z in setup.stations.items()
-        }
-        starts = np.array(
-            [self._vertex(z, f"AGV {i} start") for i, z in enumerate(setup.starts)], dtype=np.int32
-        )
-        if len(set(starts.tolist())) < n:
-            raise ParameterError("two AGVs start in the same zone: give every AGV its own zone")
-        for m in setup.missions:
-            for name in (m.origin, m.destination):
-                if name not in self.stations:
-                    raise ParameterError(f"mission {m.id} names an unknown station {name!r}")
-        self.tables = DistanceTables(self.lattice)
-        for a, b in sorted({(m.origin, m.destination) for m in setup.missions}):
-            if self.tables.row(self.stations[b])[self.stations[a]] >= UNREACHABLE:
-                raise ParameterError(
-                    f"missions go from station {a!r} to {b!r}, which no way connects on this floor"
-                )
-        self.blocked = np.zeros(self.lattice.n_vertices, dtype=np.bool_)
-        """Zones closed to AGVs (by the twin, from a new map, or by an operator)."""
-        self.plan_lattice = self.lattice
-        """What the second layer plans on: the floor without the edges into closed zones."""
-        self.planner = self._make_planner()
-        # the second layer: planned positions, missions
-        self.front = starts.copy()
-        self.mission: list[Mission | None] = [None] * n
-        self.working = np.zeros(n, dtype=np.bool_)  # holds a mission (at the planned level)
-        self.phase = np.zeros(n, dtype=np.int64)  # 0: to the origin, 1: to the destination
-        self.waiting: deque[Mission] = deque()
-        self.can_park = parking_zones(self.lattice, list(self.stations.values()))
-        self.park = np.full(n, -1, dtype=np.int64)  # each idle AGV's parking zone (-1: none)
-        self.claimed: set[int] = set()
-        self.future: deque[Mission] = deque(sorted(setup.missions, key=lambda m: m.release))
-        self.by_id = {m.id: m for m in setup.missions}
-        self.next_plan = options.start
-        self.errand = np.full(n, -1, dtype=np.int64)  # the charger each AGV is sent to, -1
-        self.errand_name: list[str | None] = [None] * n
-        self.errand_planned = np.zeros(n, dtype=np.bool_)  # its visit is on the route
-        self.charge_to = np.zeros(n)  # Wh at which it leaves the charger
-        self.charge_for = np.zeros(n)  # seconds it stays at most
-        self.charging = np.zeros(n, dtype=np.bool_)  # standing on a charger, charging
-        self.reserved = np.zeros(n, dtype=np.bool_)  # to get no new mission (e.g. low battery)
-        self.notices: list[Notice] = []
+        starts = self._start_second_layer(setup, options)
+        n = self.n
         self.scans: list[RangeScan] = []
         self.next_scan = options.start
         self.cut_at = np.full(n, -1, dtype=np.int64)  # each AGV's blocked exit when aborting
@@ -174,16 +125,10 @@ class Simulation(FirstLayer, SecondLayer, Closures):
         self.detouring = np.zeros(n, dtype=np.bool_)
         self.kept: list[list[int]] = [[] for _ in range(n)]  # zones held while aborting
         self.frozen = np.zeros(n, dtype=np.bool_)  # a simulated fault: the drive does not move
-        # the first layer: routes, zone queues, the current maneuver
-        self.route: list[deque[int | Dwell]] = [deque() for _ in range(n)]
+        # the first layer: the maneuvers of each route
         self.todo: list[deque[tuple[Maneuver, int, int]]] = [deque() for _ in range(n)]
-        self.pending = np.zeros(n, dtype=np.int64)  # zone entries on each route
-        self.t = options.start
-        self.reservations = Reservations(self.lattice.n_vertices, lambda: self.t)
         self.queue, self.head = self.reservations.queue, self.reservations.head  # to read
         self.ids = np.arange(n)
-        for i, v in enumerate(starts.tolist()):
-            self.reservations.seed(i, v)
         self.link = Link(options.link, options.start)
         self.segments = [[] for _ in range(n)]
         self.sent = [None] * n

@@ -9,16 +9,19 @@ import time
 from collections import deque
 
 import numpy as np
+from numpy.typing import NDArray
 
 from agvtwin.errors import ParameterError
 from agvtwin.planning.lattice import UNREACHABLE, bfs_distances
 from agvtwin.planning.lifelong import (
     MOVE_WAIT,
+    DistanceTables,
     EpibtPlanner,
     Goals,
     PaperPlanner,
 )
 from agvtwin.sim.missions import Mission
+from agvtwin.sim.reservations import Reservations
 from agvtwin.sim.state import (
     ESCAPES,
     PLAN_DEPTH,
@@ -27,12 +30,77 @@ from agvtwin.sim.state import (
     Dwell,
     EngineState,
     Notice,
+    Setup,
+    SimOptions,
 )
-from agvtwin.sim.traffic import break_cycles
+from agvtwin.sim.traffic import break_cycles, parking_zones
 
 
 class SecondLayer(EngineState):
     """Missions, plans and zone queues of the engine's fleet (a mixin over its state)."""
+
+    def _start_second_layer(self, setup: Setup, options: SimOptions) -> NDArray[np.int32]:
+        """Set up the second layer's state for ``setup``'s fleet and missions (after
+        :attr:`lattice`); returns the AGVs' start vertices.
+
+        Raises:
+            ParameterError: for stations or starts outside the free zones, two AGVs in one
+                zone, missions between unknown or unconnected stations.
+        """
+        n = len(setup.starts)
+        self.n = n
+        self.stations = {
+            name: self._vertex(z, f"station {name}") for name, z in setup.stations.items()
+        }
+        starts = np.array(
+            [self._vertex(z, f"AGV {i} start") for i, z in enumerate(setup.starts)], dtype=np.int32
+        )
+        if len(set(starts.tolist())) < n:
+            raise ParameterError("two AGVs start in the same zone: give every AGV its own zone")
+        for m in setup.missions:
+            for name in (m.origin, m.destination):
+                if name not in self.stations:
+                    raise ParameterError(f"mission {m.id} names an unknown station {name!r}")
+        self.tables = DistanceTables(self.lattice)
+        for a, b in sorted({(m.origin, m.destination) for m in setup.missions}):
+            if self.tables.row(self.stations[b])[self.stations[a]] >= UNREACHABLE:
+                raise ParameterError(
+                    f"missions go from station {a!r} to {b!r}, which no way connects on this floor"
+                )
+        self.blocked = np.zeros(self.lattice.n_vertices, dtype=np.bool_)
+        """Zones closed to AGVs (by the twin, from a new map, or by an operator)."""
+        self.plan_lattice = self.lattice
+        """What the second layer plans on: the floor without the edges into closed zones."""
+        self.planner = self._make_planner()
+        self.front = starts.copy()
+        self.mission: list[Mission | None] = [None] * n
+        self.working = np.zeros(n, dtype=np.bool_)  # holds a mission (at the planned level)
+        self.phase = np.zeros(n, dtype=np.int64)  # 0: to the origin, 1: to the destination
+        self.waiting: deque[Mission] = deque()
+        self.can_park = parking_zones(self.lattice, list(self.stations.values()))
+        self.park = np.full(n, -1, dtype=np.int64)  # each idle AGV's parking zone (-1: none)
+        self.claimed: set[int] = set()
+        self.future: deque[Mission] = deque(sorted(setup.missions, key=lambda m: m.release))
+        self.by_id = {m.id: m for m in setup.missions}
+        self.next_plan = options.start
+        self.errand = np.full(n, -1, dtype=np.int64)  # the charger each AGV is sent to, -1
+        self.errand_name: list[str | None] = [None] * n
+        self.errand_planned = np.zeros(n, dtype=np.bool_)  # its visit is on the route
+        self.charge_to = np.zeros(n)  # Wh at which it leaves the charger
+        self.charge_for = np.zeros(n)  # seconds it stays at most
+        self.charging = np.zeros(n, dtype=np.bool_)  # standing on a charger, charging
+        self.reserved = np.zeros(n, dtype=np.bool_)  # to get no new mission (e.g. low battery)
+        self.absent = np.zeros(n, dtype=np.bool_)
+        """AGVs the second layer cannot reach (a lost connection): they stay where they are,
+        get no missions, and the others are planned round them."""
+        self.notices: list[Notice] = []
+        self.route: list[deque[int | Dwell]] = [deque() for _ in range(n)]
+        self.pending = np.zeros(n, dtype=np.int64)  # zone entries on each route
+        self.t = options.start
+        self.reservations = Reservations(self.lattice.n_vertices, lambda: self.t)
+        for i, v in enumerate(starts.tolist()):
+            self.reservations.seed(i, v)
+        return starts
 
     def _make_planner(self) -> EpibtPlanner | PaperPlanner:
         """A planner on :attr:`plan_lattice` (made anew when zones close or open)."""
@@ -67,6 +135,8 @@ class SecondLayer(EngineState):
         such zone is taken, zones beside parked AGVs are used too."""
         nbr = self.plan_lattice.nbr
         for i in range(self.n):
+            if self.absent[i]:
+                continue
             if self.mission[i] is not None or self.errand[i] >= 0:
                 if self.park[i] >= 0:
                     self.claimed.discard(int(self.park[i]))
@@ -123,6 +193,7 @@ class SecondLayer(EngineState):
         moving = actions != MOVE_WAIT
         nxt[moving] = self.lattice.nbr[self.front[moving], actions[moving]]
         lagging = self.pending >= self.options.max_ahead  # they wait until they catch up
+        lagging |= self.absent
         nxt[lagging] = self.front[lagging]
         nxt = break_cycles(self.front, nxt)
         orders: dict[int, list[object]] = {}  # what each AGV's route gets, as an order says it
@@ -165,14 +236,15 @@ class SecondLayer(EngineState):
         while self.future and self.future[0].release <= self.t:
             self.waiting.append(self.future.popleft())
             self.metrics.missions_released += 1
-        free = np.flatnonzero(~self.working & (self.errand < 0) & ~self.reserved)
-        unserved: deque[Mission] = deque()  # no free AGV can reach their origin now
+        free = np.flatnonzero(~self.working & (self.errand < 0) & ~self.reserved & ~self.absent)
+        unserved: deque[Mission] = deque()  # no free AGV can reach them, or no way leads on
         while self.waiting and free.size:
             m = self.waiting.popleft()
             row = self.tables.row(self.stations[m.origin])
             k = int(np.argmin(row[self.front[free]]))  # the nearest free AGV (lowest index on ties)
             best = int(free[k])
-            if row[self.front[best]] >= UNREACHABLE:
+            on = self.tables.row(self.stations[m.destination])[self.stations[m.origin]]
+            if row[self.front[best]] >= UNREACHABLE or on >= UNREACHABLE:
                 unserved.append(m)
                 continue
             self.mission[best] = m
@@ -239,6 +311,10 @@ class SecondLayer(EngineState):
             way.append(int(self.exit[i]))
         way += [e for _, _, e in self.todo[i] if e >= 0]
         way += [e for e in self.route[i] if isinstance(e, int)]
+        return self._way_on(way, target)
+
+    def _way_on(self, way: list[int], target: int) -> list[int]:
+        """``way`` continued by the shortest way on from its last zone to ``target``."""
         row = self.tables.row(target)
         v, nbr = way[-1], self.plan_lattice.nbr
         while row[v] > 0 and row[v] < UNREACHABLE and len(way) < 4 * self.lattice.n_vertices:

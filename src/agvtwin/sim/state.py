@@ -251,6 +251,7 @@ class EngineState:
     charge_for: NDArray[np.float64]
     charging: NDArray[np.bool_]
     reserved: NDArray[np.bool_]
+    absent: NDArray[np.bool_]
     notices: list[Notice]
     scans: list[RangeScan]
     next_scan: float
