@@ -10,14 +10,19 @@ charge it last reported, and the missions not yet delivered are still to do.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 from agvtwin.adapters.sim import InjectedFault, SimAdapter
+from agvtwin.adapters.vda5050.fleet import Vda5050Fleet
+from agvtwin.adapters.vda5050.mqtt import Broker, Client
+from agvtwin.adapters.vda5050.orders import INTERFACE
 from agvtwin.floor.model import FloorModel
 from agvtwin.maneuver.trajectory import heading_of
 from agvtwin.sim.engine import Setup, SimOptions, Simulation
+from agvtwin.sim.master import MasterControl
 from agvtwin.sim.scenario import Scenario, resolve
 from agvtwin.twin.events import (
     AlarmCleared,
@@ -39,18 +44,25 @@ from agvtwin.twin.services import (
     ReserveCharging,
     Service,
 )
+from agvtwin.twin.vehicles import VehicleAdapter
 
 
 @dataclass
 class App:
-    """A wired-up run: the simulation, its adapter, the twin."""
+    """A wired-up run: the fleet behind its adapter (the simulation, or vehicles on a broker),
+    the twin."""
 
     scenario: Scenario
     floor: FloorModel
-    sim: Simulation
-    adapter: SimAdapter
+    setup: Setup
+    sim: Simulation | None
+    """The in-process simulation (None: a real fleet)."""
+    adapter: VehicleAdapter
     twin: Twin
     options: SimOptions
+    opened: Callable[[], None] = lambda: None
+    """Called before the run starts (a real fleet: connect to the broker)."""
+    closed: Callable[[], None] = lambda: None
 
     def run(self, progress: Callable[[float], None] | None = None) -> None:
         """Run to the end of the scenario's duration."""
@@ -88,20 +100,8 @@ def build(
     t = scenario.twin
     faults = [InjectedFault(f.agv, f.at, f.seconds, f.kind) for f in t.inject]
     adapter = SimAdapter(sim, t.state_interval, faults)
-    chargers = {s.name: setup.stations[s.name] for s in scenario.stations if s.kind == "charger"}
-    services: list[Service] = [
-        ReserveCharging(t.charging.reserve, t.charging.target, t.charging.max_seconds),
-        ProgressMonitor(t.monitor.after),
-        FaultDetector(t.faults.silent_after, t.faults.stuck_after, t.faults.tolerance),
-        Kpis(),
-    ]
-    if t.operator:
-        actions: list[tuple[float, str, tuple[int, int]]] = []
-        for a in t.operator:
-            zone = a.block if a.block is not None else a.unblock
-            assert zone is not None  # the scenario model checks one of the two is given
-            actions.append((a.at, "block" if a.block is not None else "unblock", zone))
-        services.append(OperatorScript(sorted(actions)))
+    chargers = _chargers(scenario, setup)
+    services = _services(scenario)
     interval = t.recalculation
     if interval == "auto":
         free_m2 = floor.graph.n_free * floor.graph.geometry.zone_size**2
@@ -120,7 +120,71 @@ def build(
         twin.record(restart_events(twin.snapshot))
         for service in services:  # they start afresh: tell them what the history holds
             service.observe(stored)
-    return App(scenario, floor, sim, adapter, twin, options)
+    return App(scenario, floor, setup, sim, adapter, twin, options)
+
+
+def build_fleet(
+    scenario: Scenario,
+    base: Path,
+    broker: Broker,
+    agvs: int | None = None,
+    duration: float | None = None,
+    seed: int | None = None,
+    planner: str | None = None,
+    history: History | None = None,
+    interface: str = INTERFACE,
+) -> App:
+    """Wire the twin to a VDA 5050 fleet on ``broker``: the scenario gives the floor, the
+    stations, the missions and the fleet's size (its AGVs' serial numbers are ``agv-1``,
+    ``agv-2``, ...); the vehicles say where they are. The second layer runs in the master
+    (:class:`~agvtwin.sim.master.MasterControl`), the same planner and services as with the
+    simulation; a history is stored, not continued from (the vehicles are where they are)."""
+    if history is not None and any(True for _ in history.events()):
+        raise HistoryError(
+            f"{history.target}: the history holds a run already; a real fleet starts a new one "
+            "(use a new database)"
+        )
+    setup, options, floor = resolve(scenario, base, agvs, duration, seed, planner)
+    control = MasterControl(setup, options)
+    names = [f"agv-{i + 1}" for i in range(control.n)]
+    fleet = Vda5050Fleet(control, names, scenario.name, interface=interface)
+    client = Client(broker, f"agvtwin-master-{os.getpid()}", on_message=fleet.receive,
+                    subscriptions=fleet.subscriptions())  # fmt: skip
+    fleet.publisher = client
+    t = scenario.twin
+    services = _services(scenario)
+    config = TwinConfig(t.cycle, max(t.cycle, 2.0), t.forget_after)  # no scans: no regeneration
+    twin = Twin(floor, fleet, _chargers(scenario, setup), setup.params, services, None, history,
+                config)  # fmt: skip
+    fleet.on_params = twin.use_params
+    if history is not None:
+        history.set_info(scenario=scenario.name, seed=options.seed, agvs=control.n,
+                         duration=options.duration, battery_wh=setup.params.battery_wh,
+                         reserve=t.charging.reserve, fleet=str(broker))  # fmt: skip
+    return App(scenario, floor, setup, None, fleet, twin, options, client.start, client.stop)
+
+
+def _chargers(scenario: Scenario, setup: Setup) -> dict[str, tuple[int, int]]:
+    return {s.name: setup.stations[s.name] for s in scenario.stations if s.kind == "charger"}
+
+
+def _services(scenario: Scenario) -> list[Service]:
+    """The services a scenario's twin runs."""
+    t = scenario.twin
+    services: list[Service] = [
+        ReserveCharging(t.charging.reserve, t.charging.target, t.charging.max_seconds),
+        ProgressMonitor(t.monitor.after),
+        FaultDetector(t.faults.silent_after, t.faults.stuck_after, t.faults.tolerance),
+        Kpis(),
+    ]
+    if t.operator:
+        actions: list[tuple[float, str, tuple[int, int]]] = []
+        for a in t.operator:
+            zone = a.block if a.block is not None else a.unblock
+            assert zone is not None  # the scenario model checks one of the two is given
+            actions.append((a.at, "block" if a.block is not None else "unblock", zone))
+        services.append(OperatorScript(sorted(actions)))
+    return services
 
 
 def restart_events(snap: TwinSnapshot) -> list[Event]:

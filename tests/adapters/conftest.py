@@ -14,9 +14,14 @@ from agvtwin.adapters.vda5050.mosquitto import local_broker, mosquitto_binary
 @pytest.fixture
 def broker() -> Iterator[tuple[str, int]]:
     """(host, port) of a Mosquitto running for this test."""
+    need_mosquitto()
+    with local_broker() as address:
+        yield address
+
+
+def need_mosquitto() -> None:
+    """Skip the test without Mosquitto, or fail it where the tools are required (CI)."""
     if mosquitto_binary() is None:
         if os.environ.get("AGVTWIN_REQUIRE_TOOLS"):
             pytest.fail("mosquitto is missing: install Debian's mosquitto package")
         pytest.skip("mosquitto is missing (scripts/test installs it when run as root on Debian)")
-    with local_broker() as address:
-        yield address

@@ -2,14 +2,10 @@
 
 from __future__ import annotations
 
-import queue
-import time
-
 import pytest
 
-from agvtwin.adapters.vda5050.listener import StateListener, StateMapper, zone_of
-from agvtwin.adapters.vda5050.mqtt import Broker, Client
-from agvtwin.adapters.vda5050.orders import Headers, topic
+from agvtwin.adapters.vda5050.listener import StateMapper, zone_of
+from agvtwin.adapters.vda5050.orders import Headers
 from agvtwin.adapters.vda5050.v2_1.connection import Connection
 from agvtwin.adapters.vda5050.v2_1.state import Error
 from agvtwin.adapters.vda5050.vehicle import Vehicle
@@ -60,28 +56,3 @@ def test_a_fatal_error_raises_a_fault_and_its_end_clears_it() -> None:
     assert mapper.connection(5.0, c) == [ConnectionChanged(5.0, "agv-1", False)]
     stranger = c.model_copy(update={"serial_number": "agv-99"})
     assert mapper.connection(5.0, stranger) == []  # the twin learns of AGVs from states
-
-
-def test_the_listener_hears_states_over_a_broker_and_refuses_bad_ones(broker) -> None:
-    b = Broker(*broker)
-    got: queue.Queue[list] = queue.Queue()
-    listener = StateListener(b, StateMapper(GEOMETRY, 1000.0), got.put)
-    listener.start()
-    agv = Client(b, "agv-1")
-    agv.start()
-    v, h = Vehicle("agv-1", 1.5, -1.5, 0.0, "floor"), Headers("2.1.0", "agvtwin", "agv-1")
-    state_topic = topic("uagv", "v2", "agvtwin", "agv-1", "state")
-    agv.publish(state_topic, b"{broken", "state")
-    odd = _state(v, h).model_copy(update={"timestamp": "yesterday"})  # decodes, cannot be read
-    agv.publish(state_topic, odd.encode(), "state")
-    agv.publish(state_topic, _state(v, h).encode(), "state")  # still heard after both
-    events = got.get(timeout=5)
-    assert isinstance(events[0], StateReported) and events[0].agv == "agv-1"
-    deadline = time.monotonic() + 5
-    while listener.counts["state"] < 1 and time.monotonic() < deadline:
-        time.sleep(0.01)  # counted just after delivery
-    assert listener.counts["refused"] == 2 and listener.counts["state"] == 1
-    assert got.empty()
-    assert 0 <= listener.delays[0] < 1.0
-    agv.stop()
-    listener.stop()

@@ -15,6 +15,7 @@ from agvtwin.adapters.vda5050.mqtt import Broker, Client
 from agvtwin.adapters.vda5050.orders import Headers, OrderTrack, topic
 from agvtwin.adapters.vda5050.v2_1.state import State
 from agvtwin.sim.scenario import find_scenario, load_scenario, resolve
+from tests.adapters.conftest import need_mosquitto
 
 
 def _floor():
@@ -108,12 +109,9 @@ def test_an_order_the_agv_rejects_is_known_as_rejected(broker) -> None:
 
 
 def test_after_a_broker_restart_both_sides_reconnect_and_the_order_completes_once() -> None:
-    from agvtwin.adapters.vda5050.mosquitto import free_port, local_broker, mosquitto_binary
+    from agvtwin.adapters.vda5050.mosquitto import free_port, local_broker
 
-    if mosquitto_binary() is None:
-        import pytest
-
-        pytest.skip("mosquitto is missing")
+    need_mosquitto()
     port = free_port()
     setup, floor = _floor()
     states: queue.Queue[bytes] = queue.Queue()

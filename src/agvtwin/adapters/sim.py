@@ -12,7 +12,7 @@ resends its state), a *stalled* one stops moving.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
@@ -21,6 +21,7 @@ from agvtwin.errors import ParameterError
 from agvtwin.maneuver.trajectory import wrap
 from agvtwin.physical.sensor import RangeScan
 from agvtwin.sim.engine import Notice, Simulation
+from agvtwin.sim.missions import Mission
 from agvtwin.twin.events import (
     ChargingStarted,
     ChargingStopped,
@@ -109,6 +110,9 @@ class SimAdapter:
             if sim.t + 1e-9 >= self._next_report:
                 self._report()
 
+    def take_in(self) -> None:
+        """Nothing: the simulated AGVs report as the simulation advances."""
+
     def poll(self) -> list[Event]:
         """The events since the last poll, in time order."""
         out, self._outbox = self._outbox, []
@@ -159,14 +163,7 @@ class SimAdapter:
 
     def missions(self) -> list[MissionInfo]:
         """The missions released so far."""
-        sim, out = self.sim, []
-        for m in sorted(sim.by_id.values(), key=lambda m: (m.release, m.id)):
-            if m.release > sim.t + 1e-9:
-                continue
-            agv, done = self._carried.get(m.id, (None, None))
-            status = "waiting" if agv is None else "assigned" if done is None else "delivered"
-            out.append(MissionInfo(m.id, m.origin, m.destination, m.release, status, agv, done))
-        return out
+        return mission_infos(self.sim.by_id, self._carried, self.sim.t)
 
     def poses(self) -> list[Pose]:
         """Every AGV's pose now, in the world frame."""
@@ -202,7 +199,7 @@ class SimAdapter:
                 self._outbox.extend(replace(e, t=sim.t) for e in held)
                 self._held[i] = []
         for n in sim.notices:
-            event = self._event(n)
+            event = notice_event(n, self._names[n.agv], self._carried)
             if event is None:
                 continue
             if self._silent(n.agv, n.t):  # not lost: it tells when it is heard again
@@ -210,23 +207,6 @@ class SimAdapter:
             else:
                 self._outbox.append(event)
         sim.notices.clear()
-
-    def _event(self, n: Notice) -> Event | None:
-        name = self._names[n.agv]
-        if n.what == "assigned":
-            self._carried[int(n.value or 0)] = (name, None)
-            return MissionAssigned(n.t, name, int(n.value or 0))
-        if n.what == "delivered":
-            self._carried[int(n.value or 0)] = (name, n.t)
-            return MissionFinished(n.t, name, int(n.value or 0))
-        if n.what == "withdrawn":  # back in line, to be given again
-            self._carried.pop(int(n.value or 0), None)
-            return MissionWithdrawn(n.t, name, int(n.value or 0))
-        if n.what == "charging":
-            return ChargingStarted(n.t, name, str(n.value))
-        if n.what == "charged":
-            return ChargingStopped(n.t, name)
-        return None  # "replanned": the twin asked for it and knows
 
     def _silent(self, i: int, t: float) -> bool:
         return any(f.agv == i and f.kind == "silent" and f.active(t) for f in self.faults)
@@ -262,3 +242,38 @@ class SimAdapter:
             if path != self._paths[i]:
                 self._paths[i] = path
                 self._outbox.append(PathPlanned(t, name, path))
+
+
+def notice_event(
+    n: Notice, name: str, carried: dict[int, tuple[str, float | None]]
+) -> Event | None:
+    """The twin event of a second-layer notice about AGV ``name`` (None: the twin asked for
+    it and knows); ``carried`` (mission -> AGV, delivered) is kept up to date."""
+    if n.what == "assigned":
+        carried[int(n.value or 0)] = (name, None)
+        return MissionAssigned(n.t, name, int(n.value or 0))
+    if n.what == "delivered":
+        carried[int(n.value or 0)] = (name, n.t)
+        return MissionFinished(n.t, name, int(n.value or 0))
+    if n.what == "withdrawn":  # back in line, to be given again
+        carried.pop(int(n.value or 0), None)
+        return MissionWithdrawn(n.t, name, int(n.value or 0))
+    if n.what == "charging":
+        return ChargingStarted(n.t, name, str(n.value))
+    if n.what == "charged":
+        return ChargingStopped(n.t, name)
+    return None  # "replanned"
+
+
+def mission_infos(
+    by_id: Mapping[int, Mission], carried: Mapping[int, tuple[str, float | None]], t: float
+) -> list[MissionInfo]:
+    """The missions released by time ``t``, in release order, with who carries them."""
+    out = []
+    for m in sorted(by_id.values(), key=lambda m: (m.release, m.id)):
+        if m.release > t + 1e-9:
+            continue
+        agv, done = carried.get(m.id, (None, None))
+        status = "waiting" if agv is None else "assigned" if done is None else "delivered"
+        out.append(MissionInfo(m.id, m.origin, m.destination, m.release, status, agv, done))
+    return out

@@ -10,9 +10,9 @@ from typing import Annotated
 import typer
 
 from agvtwin.adapters.vda5050.agv_sim import SimulatedFleet, fleet_from_scenario
-from agvtwin.adapters.vda5050.mqtt import Broker
 from agvtwin.adapters.vda5050.orders import INTERFACE
 from agvtwin.cli.output import console as make_console
+from agvtwin.cli.serve import fleet_broker
 from agvtwin.errors import ParameterError
 from agvtwin.sim.scenario import find_scenario
 
@@ -41,19 +41,51 @@ def agv_sim_command(
             help="Stop after this many seconds (default: run until Ctrl+C).", show_default=False
         ),
     ] = None,
+    serials: Annotated[
+        str | None,
+        typer.Option(
+            help="Run only these of the fleet's AGVs (comma-separated serial numbers, e.g. "
+            "agv-2): the others may run in other processes.",
+            show_default=False,
+        ),
+    ] = None,
+    at: Annotated[
+        str | None,
+        typer.Option(
+            help="X,Y,THETA: where the one AGV run stands (map metres, radians): an AGV "
+            "restarted where it stopped.",
+            show_default=False,
+        ),
+    ] = None,
+    tls: Annotated[bool, typer.Option(help="Connect to the broker over TLS.")] = False,
+    ca_file: Annotated[
+        Path | None,
+        typer.Option(help="CA certificate to check the broker's.", show_default=False),
+    ] = None,
 ) -> None:
     """Run simulated AGVs as VDA 5050 2.1 clients: they announce themselves, take orders and
     instant actions, drive, and report their state."""
     if count is not None and count < 1:
         raise ParameterError(f"--count must be at least 1, got {count}")
-    password = None
-    if password_file is not None:
-        if not password_file.is_file():
-            raise ParameterError(f"--password-file {password_file}: no such file")
-        password = password_file.read_text().strip()
     logging.basicConfig(level=logging.WARNING, format="agv-sim: %(message)s")
-    target = Broker.parse(broker, username, password)
+    target = fleet_broker(broker, username, password_file, tls, ca_file)
     vehicles = fleet_from_scenario(find_scenario(scenario), count)
+    if serials is not None:
+        wanted = [x.strip() for x in serials.split(",") if x.strip()]
+        known = {v.serial for v in vehicles}
+        for name in wanted:
+            if name not in known:
+                raise ParameterError(f"--serials: no AGV {name!r}; the fleet is "
+                                     f"{', '.join(v.serial for v in vehicles)}")  # fmt: skip
+        vehicles = [v for v in vehicles if v.serial in wanted]
+    if at is not None:
+        if len(vehicles) != 1:
+            raise ParameterError("--at places one AGV: give --serials with one serial number")
+        try:
+            x, y, theta = (float(p) for p in at.split(","))
+        except ValueError:
+            raise ParameterError(f"--at {at!r}: write X,Y,THETA (three numbers)") from None
+        vehicles[0].x, vehicles[0].y, vehicles[0].theta = x, y, theta
     fleet = SimulatedFleet(target, vehicles, interface)
     fleet.start()
     console = make_console()

@@ -376,8 +376,9 @@ def vda5050_bench(
         ),
     ] = None,
 ) -> None:
-    """States per second the twin takes in over a local Mosquitto, and the delay from each
-    AGV's state to the twin's update (goal: 200 AGVs, p99 under 50 ms)."""
+    """States per second the live twin (serve --vda5050's master) takes in over a local
+    Mosquitto from AGVs driving its orders, and the delay from each AGV's state to the twin
+    (goal: 200 AGVs, p99 under 50 ms)."""
     from agvtwin.bench import vda5050 as bench_vda
 
     if agvs < 1 or not seconds > 0:
@@ -389,11 +390,12 @@ def vda5050_bench(
     table = Table(title="agvtwin bench vda5050 (state 1 Hz + visualization 10 Hz per AGV; "
                         "goal: 200 AGVs, p99 < 50 ms)")  # fmt: skip
     for col in ("AGVs", "states/s", "delay median ms", "delay p99 ms", "delay max ms",
-                "AGVs in twin", "refused"):  # fmt: skip
+                "orders/s", "delivered", "AGVs in twin", "refused", "contradicting"):  # fmt: skip
         table.add_column(col, justify="right")
     table.add_row(*(str(row[k]) for k in ("agvs", "states_per_second", "delay_ms_median",
-                                          "delay_ms_p99", "delay_ms_max", "agvs_in_twin",
-                                          "refused")))  # fmt: skip
+                                          "delay_ms_p99", "delay_ms_max", "orders_per_second",
+                                          "delivered", "agvs_in_twin", "refused",
+                                          "contradicting")))  # fmt: skip
     console.print(table)
     if out is not None:
         write_rows(out, [row], dict(machine_info()))

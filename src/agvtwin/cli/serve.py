@@ -6,11 +6,14 @@ import ipaddress
 import os
 import secrets
 import socket
+from dataclasses import replace
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
+from agvtwin.adapters.vda5050.mqtt import Broker
+from agvtwin.adapters.vda5050.orders import INTERFACE
 from agvtwin.cli.output import console as make_console
 from agvtwin.errors import ParameterError
 from agvtwin.gui.live import Source, check_speed, live_run
@@ -71,6 +74,30 @@ def serve_command(
             show_default=False,
         ),
     ] = None,
+    vda5050: Annotated[
+        str | None,
+        typer.Option(
+            "--vda5050",
+            help="Drive the AGVs on this VDA 5050 broker (mqtt://HOST:PORT, mqtts:// for TLS) "
+            "instead of simulating them; their serial numbers are agv-1, agv-2, ...",
+            show_default=False,
+        ),
+    ] = None,
+    username: Annotated[
+        str | None, typer.Option(help="Broker user name.", show_default=False)
+    ] = None,
+    password_file: Annotated[
+        Path | None,
+        typer.Option(help="A file holding the broker password (never logged).", show_default=False),
+    ] = None,
+    tls: Annotated[bool, typer.Option(help="Connect to the broker over TLS.")] = False,
+    ca_file: Annotated[
+        Path | None,
+        typer.Option(
+            help="CA certificate to check the broker's (default: the system's).", show_default=False
+        ),
+    ] = None,
+    interface: Annotated[str, typer.Option(help="The VDA 5050 topics' first level.")] = INTERFACE,
     replay: Annotated[
         str | None,
         typer.Option(
@@ -96,15 +123,25 @@ def serve_command(
     if replay is not None:
         source = _replay(replay, scenario, speed)
     else:
+        broker = None
+        if vda5050 is not None:
+            if speed != 1.0:
+                raise ParameterError("a real fleet runs in real time: leave out --speed")
+            broker = fleet_broker(vda5050, username, password_file, tls, ca_file)
+        elif username or password_file or tls or ca_file:
+            raise ParameterError("--username, --password-file, --tls and --ca-file need --vda5050")
         history = History(db) if db is not None else None
         path = find_scenario(scenario)
-        source = live_run(path, speed, duration or LIVE_DURATION, agvs, planner, seed, history)
+        source = live_run(path, speed, duration or LIVE_DURATION, agvs, planner, seed, history,
+                          broker, interface)  # fmt: skip
     import uvicorn  # here: the other commands do not need the web server
 
     app = create_app(source, token)
     console = make_console()
     shown = "127.0.0.1" if host in ("0.0.0.0", "::") else host
     what = f"replay of {replay}" if replay is not None else f"{scenario}, live"
+    if vda5050 is not None and replay is None:
+        what += f", the VDA 5050 fleet on {broker}"
     console.print(f"agvtwin: {what} at [bold]http://{shown}:{port}/?token={token}[/bold]")
     console.print(f"  API: http://{shown}:{port}/api (OpenAPI: /openapi.json)   Ctrl+C stops")
     source.start()
@@ -141,3 +178,25 @@ def _replay(db: str, scenario: str, speed: float) -> Source:
     if database_url(db).startswith("sqlite") and not Path(db).is_file():
         raise HistoryError(f"{db}: no such history database (agvtwin simulate --db {db} makes one)")
     return replay_run(db, scenario, speed)
+
+
+def fleet_broker(
+    url: str,
+    username: str | None,
+    password_file: Path | None,
+    tls: bool = False,
+    ca_file: Path | None = None,
+) -> Broker:
+    """The broker of ``--vda5050`` (or ``--broker``) with its credentials: the password is
+    read from a file, so that it is in no command line and no log."""
+    password = None
+    if password_file is not None:
+        if not password_file.is_file():
+            raise ParameterError(f"--password-file {password_file}: no such file")
+        password = password_file.read_text().strip()
+    if ca_file is not None and not ca_file.is_file():
+        raise ParameterError(f"--ca-file {ca_file}: no such file")
+    broker = Broker.parse(url, username, password)
+    if tls or ca_file is not None:
+        broker = replace(broker, tls=True, ca_file=str(ca_file) if ca_file else None)
+    return broker

@@ -115,6 +115,7 @@ def simulate_command(
     wired = build(spec, path.parent, agvs, duration, seed, planner, history,
                   record_every if record is not None else None, in_twin, latency)  # fmt: skip
     sim, twin, options = wired.sim, wired.twin, wired.options
+    assert sim is not None  # build() always simulates
     console = make_console()
     if twin.resumed:
         console.print(f"continuing the history in {db} from t = {options.start:.1f} s")

@@ -17,7 +17,9 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Protocol
 
-from agvtwin.app import App, build
+from agvtwin.adapters.vda5050.mqtt import Broker
+from agvtwin.adapters.vda5050.orders import INTERFACE
+from agvtwin.app import App, build, build_fleet
 from agvtwin.errors import AgvtwinError, ParameterError
 from agvtwin.floor.model import FloorModel
 from agvtwin.gui.view import event_line
@@ -161,11 +163,18 @@ def live_run(
     planner: str | None = None,
     seed: int | None = None,
     history: History | None = None,
+    broker: Broker | None = None,
+    interface: str = INTERFACE,
 ) -> LiveRun:
     """A live run of a scenario file, its twin stepping every :data:`LIVE_CYCLE` seconds
-    (not started yet: :meth:`LiveRun.start`)."""
+    (not started yet: :meth:`LiveRun.start`): the simulated fleet, or with ``broker`` the
+    VDA 5050 fleet there."""
     spec = load_scenario(scenario)
     spec = spec.model_copy(update={"twin": spec.twin.model_copy(update={"cycle": LIVE_CYCLE})})
+    if broker is not None:
+        app = build_fleet(spec, scenario.parent, broker, agvs, duration, seed, planner, history,
+                          interface)  # fmt: skip
+        return LiveRun(app, 1.0)
     return LiveRun(build(spec, scenario.parent, agvs, duration, seed, planner, history), speed)
 
 
@@ -183,9 +192,11 @@ class LiveRun:
         self.app = app
         self.twin = app.twin
         self.floor = app.floor
-        self.stations = app.sim.setup.stations
+        self.stations = app.setup.stations
         self.chargers = sorted(app.twin.chargers)
-        self.battery_wh = app.sim.params.battery_wh
+        self.battery_wh = app.setup.params.battery_wh
+        self.real = app.sim is None
+        """A real fleet: it runs in real time (no speed, no pause of the whole twin)."""
         self.names = list(app.adapter.names)
         self.lock = threading.RLock()
         self.speed = check_speed(speed)
@@ -203,6 +214,7 @@ class LiveRun:
 
     def start(self) -> None:
         """Start stepping in a daemon thread."""
+        self.app.opened()
         self._thread = threading.Thread(target=self._run, name="agvtwin-live", daemon=True)
         self._thread.start()
 
@@ -211,6 +223,7 @@ class LiveRun:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=5.0)
+        self.app.closed()
 
     @property
     def ended(self) -> bool:
@@ -223,6 +236,10 @@ class LiveRun:
             with self.lock:
                 if self.paused or self.ended:
                     due = False
+                elif self.real:  # its clock is the wall clock: a step every cycle
+                    due = time.monotonic() - self._anchor[0] >= LIVE_CYCLE
+                    if due:
+                        self._reanchor()
                 else:
                     wall0, sim0 = self._anchor
                     due = self.app.adapter.now < sim0 + (time.monotonic() - wall0) * self.speed
@@ -240,7 +257,27 @@ class LiveRun:
                     self.achieved = (self.app.adapter.now - window[1]) / (now - window[0])
                     window = (now, self.app.adapter.now)
             if not due:
-                time.sleep(0.005)
+                self._idle()
+
+    def _idle(self) -> None:
+        """Wait a little for the next step; a real fleet's states are taken in as they
+        arrive meanwhile, so the twin does not lag them by up to a cycle."""
+        live = self.real and not (self.paused or self.ended)
+        arrived = getattr(self.app.adapter, "arrived", None) if live else None
+        if arrived is None:
+            time.sleep(0.005)
+            return
+        left = LIVE_CYCLE - (time.monotonic() - self._anchor[0])
+        if arrived.wait(timeout=max(0.0, min(left, 0.05))):
+            with self.lock:
+                if self.paused:
+                    return
+                try:
+                    self.twin.take_in()
+                except Exception as exc:  # as a failed step: shown, logged, stopped
+                    self.error = f"{type(exc).__name__}: {exc}"
+                    self.paused = True
+                    log.exception("the live run stopped")
 
     def _reanchor(self) -> None:
         self._anchor = (time.monotonic(), self.app.adapter.now)
@@ -264,6 +301,7 @@ class LiveRun:
         """See :meth:`Source.set_speed`."""
         with self.lock:
             self._running()
+            self._simulated("other speed")
             self.speed = check_speed(speed)
             self._reanchor()
 
@@ -271,8 +309,13 @@ class LiveRun:
         """See :meth:`Source.set_paused`."""
         with self.lock:
             self._running()
+            self._simulated("pause of the whole twin")
             self.paused = paused
             self._reanchor()
+
+    def _simulated(self, what: str) -> None:
+        if self.real:
+            raise AgvtwinError(f"a real fleet runs in real time: no {what} (pause AGVs one by one)")
 
     def _running(self) -> None:
         if self.error is not None:
@@ -305,7 +348,11 @@ class LiveRun:
     def summary(self) -> dict[str, Any]:
         """See :meth:`Source.summary`."""
         with self.lock:
-            return self.twin.summary()
+            out = self.twin.summary()
+            fleet = getattr(self.app.adapter, "summary", None)  # a real fleet's figures
+            if fleet is not None:
+                out["fleet"] = fleet()
+            return out
 
     def missions(self) -> list[MissionInfo]:
         """See :meth:`Source.missions`."""

@@ -159,6 +159,10 @@ class Twin:
         """The AGVs' parameters."""
         return self._params
 
+    def use_params(self, params: AgvParams) -> None:
+        """The AGVs' parameters from now on (a real fleet's factsheets tell them)."""
+        self._params = params
+
     def subscribe(self, subscriber: Subscriber) -> None:
         """Call ``subscriber(snapshot, events)`` after every batch of events."""
         self.subscribers.append(subscriber)
@@ -264,6 +268,12 @@ class Twin:
                 self._next_service[k] = now + service.period
         if self._fault_zones() != self._faults_closed:  # a fault raised or cleared, or moved
             self._apply_closures()
+
+    def take_in(self) -> None:
+        """Between steps: apply what the vehicles reported since the last (a real fleet's
+        states as they arrive), without stepping the services."""
+        self._adapter.take_in()
+        self.record(self._adapter.poll())
 
     def run(self, until: float, progress: Callable[[float], None] | None = None) -> None:
         """Step until the fleet's clock reaches ``until``."""

@@ -64,7 +64,14 @@ class VehicleAdapter(Protocol):
         ...
 
     def advance(self, until: float) -> None:
-        """Let the fleet run until time ``until`` (a real fleet: wait)."""
+        """Let the fleet run until time ``until`` (a real fleet runs on its own clock: take in
+        what it reported and send it what changed, without waiting)."""
+        ...
+
+    def take_in(self) -> None:
+        """Take in what the vehicles reported since the last step, between steps, without
+        planning (a fleet on a network, so that the twin is up to date at once; a simulated
+        fleet reports only as it advances)."""
         ...
 
     def poll(self) -> list[Event]:

@@ -1,33 +1,21 @@
 """The master's ear: VDA 5050 ``state`` and ``connection`` messages from the fleet, turned into
-twin events (:mod:`agvtwin.twin.events`) as they arrive.
+twin events (:mod:`agvtwin.twin.events`); the fleet (:mod:`~agvtwin.adapters.vda5050.fleet`)
+decodes and checks them, and hands them here as the twin takes them in.
 
 A state becomes a :class:`~agvtwin.twin.events.StateReported`: the AGV's serial number is its
 name in the twin, its position and heading (map coordinates), speed, charge (the battery's
 percentage of the AGVs' capacity), the distance it covered (summed from its positions: VDA
 5050 reports no odometer), the zone it is in, and how many nodes ahead are released to it. A
 FATAL error raises a fault, its end clears it; ``connection`` changes the twin's connection.
-The twin's clock is the time of arrival since the listener started (one network thread:
-events come in order); the delay from the state's own timestamp to its arrival is measured.
-Messages that are not JSON or break the schema are counted, logged and dropped.
+The events carry the time the twin takes them in (the fleet's clock).
 """
 
 from __future__ import annotations
 
-import json
 import logging
 import math
-import threading
-import time
-from collections import deque
-from collections.abc import Callable
 from dataclasses import dataclass, field
-from datetime import UTC, datetime
 
-from pydantic import ValidationError
-
-from agvtwin.adapters.vda5050.common import parse_timestamp
-from agvtwin.adapters.vda5050.mqtt import Broker, Client
-from agvtwin.adapters.vda5050.orders import INTERFACE
 from agvtwin.adapters.vda5050.v2_1.connection import Connection
 from agvtwin.adapters.vda5050.v2_1.state import State
 from agvtwin.floor.domain import ZoneGeometry
@@ -41,9 +29,6 @@ from agvtwin.twin.events import (
 )
 
 log = logging.getLogger(__name__)
-
-DELAYS_KEPT = 100_000
-"""Delays kept for the figures (at 200 states a second: the last eight minutes)."""
 
 
 @dataclass
@@ -101,70 +86,3 @@ class StateMapper:
         if c.serial_number not in self.seen:
             return []
         return [ConnectionChanged(t, c.serial_number, c.connection_state == "ONLINE")]
-
-
-class StateListener:
-    """Subscribes to a fleet's states and connections and hands their twin events to
-    ``deliver`` as they arrive (in the client's network thread).
-
-    Args:
-        broker: the broker.
-        mapper: how messages become events.
-        deliver: called with each message's events.
-        interface: the topics' first level.
-    """
-
-    def __init__(
-        self,
-        broker: Broker,
-        mapper: StateMapper,
-        deliver: Callable[[list[Event]], None],
-        interface: str = INTERFACE,
-    ) -> None:
-        self.mapper, self.deliver = mapper, deliver
-        self.start_time = time.monotonic()
-        self.delays: deque[float] = deque(maxlen=DELAYS_KEPT)
-        """Seconds from each state's timestamp to its events' delivery (the latest ones)."""
-        self.counts = {"state": 0, "connection": 0, "refused": 0}
-        self._lock = threading.Lock()
-        self.client = Client(broker, f"agvtwin-master-{id(self)}", self._message,
-                             subscriptions=(f"{interface}/v2/+/+/state",
-                                            f"{interface}/v2/+/+/connection"))  # fmt: skip
-
-    def start(self) -> None:
-        """Connect and listen."""
-        self.client.start()
-
-    def figures(self, reset: bool = False) -> tuple[list[float], int]:
-        """The delays recorded (seconds) and the states taken in so far; ``reset`` starts
-        the record afresh."""
-        with self._lock:
-            out = list(self.delays), self.counts["state"]
-            if reset:
-                self.delays.clear()
-            return out
-
-    def stop(self) -> None:
-        """Stop listening."""
-        self.client.stop()
-
-    def _message(self, topic: str, payload: bytes) -> None:
-        kind = topic.rsplit("/", 1)[-1]
-        t = time.monotonic() - self.start_time
-        try:
-            if kind == "state":
-                s = State.decode(payload)
-                sent = parse_timestamp(s.timestamp)  # a state whose time cannot be read: refused
-                self.deliver(self.mapper.state(t, s))
-                delay = datetime.now(UTC) - sent
-                with self._lock:
-                    self.delays.append(delay.total_seconds())
-                    self.counts["state"] += 1
-            elif kind == "connection":
-                self.deliver(self.mapper.connection(t, Connection.decode(payload)))
-                with self._lock:
-                    self.counts["connection"] += 1
-        except (ValidationError, json.JSONDecodeError, UnicodeDecodeError, ValueError) as exc:
-            with self._lock:
-                self.counts["refused"] += 1
-            log.warning("refused a %s message on %s: %s", kind, topic, str(exc).splitlines()[0])

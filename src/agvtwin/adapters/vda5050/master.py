@@ -14,14 +14,22 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
-from agvtwin.adapters.vda5050.mqtt import Client
 from agvtwin.adapters.vda5050.orders import Headers, OrderTrack, node_id
-from agvtwin.adapters.vda5050.v2_1.order import Order
+from agvtwin.adapters.vda5050.v2_1.order import Action, Order
 from agvtwin.adapters.vda5050.v2_1.state import State
 from agvtwin.twin.events import Zone
 
 REJECTIONS = ("orderError", "orderUpdateError", "validationError")
+
+
+class Publisher(Protocol):
+    """Where messages go (an MQTT :class:`~agvtwin.adapters.vda5050.mqtt.Client`)."""
+
+    def publish(self, topic: str, payload: bytes, name: str) -> None:
+        """Send ``payload`` on ``topic`` as VDA 5050 says for topic kind ``name``."""
+        ...
 
 
 @dataclass
@@ -39,7 +47,7 @@ class OrderSender:
         resend_after: seconds without acknowledgement after which the message goes again.
     """
 
-    client: Client
+    client: Publisher
     topic: str
     headers: Headers
     track: OrderTrack
@@ -56,12 +64,20 @@ class OrderSender:
     """Why the AGV rejected the order (its error's type and description), if it did."""
     traversed: list[str] = field(default_factory=list)
 
-    def send(self, path: Sequence[Zone], released: int, now: float) -> Order:
+    def send(
+        self,
+        path: Sequence[Zone],
+        released: int,
+        now: float,
+        actions: Sequence[Sequence[Action]] | None = None,
+        deviation: float | None = None,
+    ) -> Order:
         """Send ``path`` (from the last base node on) with its first ``released`` zones after
-        that node released; returns the message."""
+        that node released, ``actions`` on its nodes (``deviation``: see
+        :meth:`OrderTrack.message`); returns the message."""
         message = self.track.message(self.headers.next("order"), path,
                                      [self.centre(z) for z in path], released, self.map_id,
-                                     self.max_nodes)  # fmt: skip
+                                     self.max_nodes, actions, deviation)  # fmt: skip
         self.sent, self.sent_at, self.acknowledged = message, now, False
         self.rejected = None
         self.client.publish(self.topic, message.encode(), "order")

@@ -40,11 +40,15 @@ def free_port() -> int:
 
 @contextmanager
 def local_broker(
-    port: int | None = None, users: dict[str, str] | None = None, acl: str | None = None
+    port: int | None = None,
+    users: dict[str, str] | None = None,
+    acl: str | None = None,
+    tls: tuple[str, str] | None = None,
 ) -> Iterator[tuple[str, int]]:
     """Run Mosquitto on 127.0.0.1 (a free port unless given) while the block runs; yields
     (host, port). With ``users`` (name: password) only they may connect; ``acl`` is the
-    text of a Mosquitto ACL file (which user may read and write which topics).
+    text of a Mosquitto ACL file (which user may read and write which topics); ``tls``
+    (certificate file, key file) makes the listener speak TLS only.
 
     Raises:
         BrokerError: when Mosquitto is missing or does not start within 10 s.
@@ -57,6 +61,8 @@ def local_broker(
         conf = Path(folder) / "mosquitto.conf"
         lines = [f"listener {port} 127.0.0.1", "set_tcp_nodelay true", "persistence false",
                  "max_queued_messages 100000", "log_dest stderr", "log_type error"]  # fmt: skip
+        if tls is not None:
+            lines += [f"certfile {tls[0]}", f"keyfile {tls[1]}"]
         if os.geteuid() == 0:  # as root it would turn into user mosquitto, who cannot read
             lines.append("user root")  # this folder's files
         if users:

@@ -9,6 +9,7 @@ payload)``; what the message means is for the caller. Credentials never reach th
 from __future__ import annotations
 
 import logging
+import ssl
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -34,6 +35,8 @@ class Broker:
     tls: bool = False
     username: str | None = None
     password: str | None = None
+    ca_file: str | None = None
+    """The CA certificate that signed the broker's (TLS; None: the system's)."""
 
     @classmethod
     def parse(cls, url: str, username: str | None = None, password: str | None = None) -> Broker:
@@ -50,6 +53,9 @@ class Broker:
         return cls(
             parts.hostname, port, tls, username or parts.username, password or parts.password
         )
+
+    def __repr__(self) -> str:  # the password stays out of every log and traceback
+        return f"Broker({self})"
 
     def __str__(self) -> str:
         user = f"{self.username}@" if self.username else ""
@@ -92,7 +98,7 @@ class Client:
         if broker.username is not None:
             self._paho.username_pw_set(broker.username, broker.password)
         if broker.tls:
-            self._paho.tls_set()
+            self._paho.tls_set(ca_certs=broker.ca_file)
         if will is not None:
             self._paho.will_set(will[0], will[1], qos=1, retain=True)
         self._paho.on_connect = self._connected
@@ -108,6 +114,11 @@ class Client:
         """
         try:
             self._paho.connect(self.broker.host, self.broker.port, keepalive=10)
+        except ssl.SSLCertVerificationError as exc:
+            raise ParameterError(
+                f"the MQTT broker {self.broker} is not trusted: {exc.verify_message}; name the "
+                "CA that signed its certificate with --ca-file"
+            ) from exc
         except OSError as exc:
             raise ParameterError(f"cannot reach the MQTT broker {self.broker}: {exc}") from exc
         self._paho.loop_start()

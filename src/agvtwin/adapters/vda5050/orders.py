@@ -92,10 +92,14 @@ class OrderTrack:
         released: int,
         map_id: str,
         max_nodes: int | None = None,
+        actions: Sequence[Sequence[v2_1.Action]] | None = None,
+        deviation: float | None = None,
     ) -> v2_1.Order:
         """The next order message for ``path`` (from the last base node on; zone centres in
         map coordinates), its first ``released`` zones after the first released: the base;
         the rest, up to ``max_nodes`` nodes in all (the AGV's factsheet limit), the horizon.
+        ``actions`` go on each node of ``path``; ``deviation`` (metres) is how far from the
+        first node of a new order the AGV may stand (it may have stopped off a zone centre).
 
         Raises:
             ParameterError: when the path does not begin at the last base node sent (a new
@@ -113,13 +117,17 @@ class OrderTrack:
         count = len(path) if max_nodes is None else min(len(path), max_nodes)
         if base + 1 > count:
             raise ParameterError(f"the base ({base + 1} nodes) exceeds the AGV's {count}")
+        new = self.last_base is None
         nodes, edges = [], []
         for k in range(count):
             seq = self.last_base_seq + 2 * k
             x, y = centres[k]
+            allowed = deviation if k == 0 and new else None
             nodes.append(v2_1.Node(
                 node_id=node_id(path[k]), sequence_id=seq, released=k <= base,
-                node_position=v2_1.NodePosition(x=x, y=y, map_id=map_id),
+                node_position=v2_1.NodePosition(x=x, y=y, map_id=map_id,
+                                                allowed_deviation_xy=allowed),
+                actions=list(actions[k]) if actions is not None else [],
             ))  # fmt: skip
             if k > 0:
                 edges.append(v2_1.Edge(

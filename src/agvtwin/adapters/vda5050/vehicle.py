@@ -17,6 +17,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from itertools import pairwise
+from typing import Literal
 
 from agvtwin.adapters.vda5050.v2_1.factsheet import (
     AgvAction,
@@ -69,6 +70,9 @@ ORDER_WARNINGS = ("validationError", "orderError", "orderUpdateError")
 """The warnings an accepted order ends (section 6.6.4)."""
 INSTANT = ("startPause", "stopPause", "cancelOrder", "startCharging", "stopCharging",
            "initPosition", "stateRequest", "factsheetRequest")  # fmt: skip
+NODE = ("pick", "drop", "startCharging", "stopCharging")
+"""Actions it does on nodes: load handling takes the action's ``duration`` parameter in
+seconds (0 without one); it drives on when they are done (blocking HARD)."""
 
 
 @dataclass
@@ -92,6 +96,8 @@ class Vehicle:
     charge: float = 1.0
     chargers: Sequence[tuple[float, float]] = ()
     manufacturer: str = "agvtwin"
+    max_nodes: int = MAX_NODES
+    """The most nodes an order may hold (its factsheet says so)."""
     v: float = 0.0
     omega: float = 0.0
     odometer: float = 0.0
@@ -107,6 +113,10 @@ class Vehicle:
     errors: list[Error] = field(default_factory=list)
     paused: bool = False
     charging: bool = False
+    busy_until: float = 0.0
+    """Seconds of load handling left."""
+    handling: list[str] = field(default_factory=list)
+    """The node actions running now (ids)."""
 
     # what arrives ---------------------------------------------------------------------------
 
@@ -171,6 +181,7 @@ class Vehicle:
                         if s.action_status not in ("FINISHED", "FAILED"):
                             s.action_status = "FAILED"
                     self.nodes, self.edges = [], []
+                    self.handling, self.busy_until = [], 0.0
             elif a.action_type == "startCharging":
                 if self.v > 0.01 or not self._on_charger():
                     status, error = "FAILED", ("chargingError", "not standing on a charger")
@@ -206,7 +217,8 @@ class Vehicle:
         if self.charging:
             self.charge = min(1.0, self.charge + p.charging_w * dt / 3600.0 / p.battery_wh)
         used = p.idle_w * dt / 3600.0
-        if target is None or self.paused or self.charging or self.charge <= 0:
+        handled = self._handle(dt)
+        if target is None or self.paused or self.charging or self.charge <= 0 or self.handling:
             self.v = max(0.0, self.v - p.brake_deceleration * dt)
             self.omega = 0.0
         else:
@@ -236,7 +248,7 @@ class Vehicle:
             used += p.wh_per_m * step
         self.charge = max(0.0, self.charge - used / p.battery_wh)
         event = self._traverse()
-        return event or (self.v > 0.01) != was_driving
+        return event or handled or (self.v > 0.01) != was_driving
 
     # what is sent ---------------------------------------------------------------------------
 
@@ -279,12 +291,14 @@ class Vehicle:
                 width=2 * r, length=2 * r),
             protocol_limits=ProtocolLimits(
                 max_string_lens=MaxStringLens(id_len=64, msg_len=1_000_000),
-                max_array_lens=MaxArrayLens(order_nodes=MAX_NODES, order_edges=MAX_NODES - 1),
+                max_array_lens=MaxArrayLens(order_nodes=self.max_nodes,
+                                            order_edges=self.max_nodes - 1),
                 timing=Timing(min_order_interval=0.1, min_state_interval=0.1,
                               default_state_interval=1.0, visualization_interval=0.1)),
             protocol_features=ProtocolFeatures(
                 optional_parameters=[],
-                agv_actions=[AgvAction(action_type=a, action_scopes=["INSTANT"]) for a in INSTANT]),
+                agv_actions=[AgvAction(action_type=a, action_scopes=_scopes(a))
+                             for a in dict.fromkeys(INSTANT + NODE)]),
             agv_geometry=AgvGeometry(envelopes2d=[Envelope2d(set="default", polygon_points=[
                 Point(x=r * math.cos(k * math.pi / 4), y=r * math.sin(k * math.pi / 4))
                 for k in range(8)])]),
@@ -294,8 +308,8 @@ class Vehicle:
     # helpers ----------------------------------------------------------------------------------
 
     def _unusable(self, order: Order) -> str | None:
-        if len(order.nodes) > MAX_NODES:
-            return f"{len(order.nodes)} nodes: the vehicle takes at most {MAX_NODES}"
+        if len(order.nodes) > self.max_nodes:
+            return f"{len(order.nodes)} nodes: the vehicle takes at most {self.max_nodes}"
         for n in order.nodes:
             if n.node_position is None:
                 return f"node {n.node_id} has no position: the vehicle needs one"
@@ -303,10 +317,13 @@ class Vehicle:
                 return (
                     f"node {n.node_id} lies on map {n.node_position.map_id!r}, not {self.map_id!r}"
                 )
-        for actions in [n.actions for n in order.nodes] + [e.actions for e in order.edges]:
-            for a in actions:
-                if a.action_type not in INSTANT:
-                    return f"the vehicle cannot do the action {a.action_type!r}"
+        for n in order.nodes:
+            for a in n.actions:
+                if a.action_type not in NODE:
+                    return f"the vehicle cannot do the action {a.action_type!r} on a node"
+        for e in order.edges:
+            if e.actions:
+                return f"the vehicle does no actions on edges ({e.actions[0].action_type!r})"
         return None
 
     def _reject(self, kind: str, why: str, order: Order) -> None:
@@ -398,10 +415,50 @@ class Vehicle:
             self.nodes.pop(0)
             self.edges = [e for e in self.edges if e.sequence_id > n.sequence_id]
             self.last_node_id, self.last_node_sequence_id = n.node_id, n.sequence_id
-            for a in n.actions:  # node actions: done on arrival (no load handling here)
-                self.actions[a.action_id].action_status = "FINISHED"
+            for a in n.actions:
+                self._start(a)
             changed = True
+            if self.handling:  # it drives on when they are done
+                break
         return changed
+
+    def _start(self, a: Action) -> None:
+        """Begin a node action on arrival."""
+        state = self.actions[a.action_id]
+        if a.action_type in ("pick", "drop"):
+            values = {p.key: p.value for p in a.action_parameters or []}
+            seconds = values.get("duration", 0.0)
+            state.action_status = "RUNNING"
+            self.handling.append(a.action_id)
+            if isinstance(seconds, int | float) and not isinstance(seconds, bool):
+                self.busy_until = max(self.busy_until, float(seconds))
+        elif a.action_type == "startCharging":
+            if self._on_charger():
+                self.charging = True
+                state.action_status = "FINISHED"
+            else:
+                state.action_status = "FAILED"
+                ref = Reference(reference_key="actionId", reference_value=a.action_id)
+                self.errors.append(Error(error_type="chargingError", error_level="WARNING",
+                                         error_description="not standing on a charger",
+                                         error_references=[ref]))  # fmt: skip
+        else:  # stopCharging
+            self.charging = False
+            state.action_status = "FINISHED"
+
+    def _handle(self, dt: float) -> bool:
+        """Load handling goes on; True when it ended now."""
+        if not self.handling:
+            return False
+        self.busy_until -= dt
+        if self.busy_until > 1e-9:
+            return False
+        for action_id in self.handling:
+            self.actions[action_id].action_status = "FINISHED"
+        self.handling = []
+        self.busy_until = 0.0
+        self._traverse()  # nodes after it where it stands (a visit next to it)
+        return True
 
     def _on_charger(self) -> bool:
         return any(math.hypot(cx - self.x, cy - self.y) < 0.3 for cx, cy in self.chargers)
@@ -419,6 +476,15 @@ class Vehicle:
     def _position(self) -> AgvPosition:
         return AgvPosition(x=self.x, y=self.y, theta=wrap(self.theta), map_id=self.map_id,
                            position_initialized=True)  # fmt: skip
+
+
+def _scopes(action: str) -> list[Literal["INSTANT", "NODE", "EDGE"]]:
+    scopes: list[Literal["INSTANT", "NODE", "EDGE"]] = []
+    if action in INSTANT:
+        scopes.append("INSTANT")
+    if action in NODE:
+        scopes.append("NODE")
+    return scopes
 
 
 def _malformed(order: Order) -> str | None:

@@ -1,0 +1,600 @@
+"""A fleet on a VDA 5050 broker behind the twin's :class:`~agvtwin.twin.vehicles.VehicleAdapter`:
+the master control.
+
+The second control layer (:class:`~agvtwin.sim.master.MasterControl`: dispatch, planner, zone
+reservations, closures) runs here; the vehicles run their own first layer. Each AGV gets one
+order for as long as it can go on with it: the zones it may enter now are the order's base,
+the planned rest its horizon, and every change goes out as an order update stitched at the
+last base node, one at a time (the next when the AGV's state has acknowledged the last, so
+that an update lost on the way cannot leave the AGV unable to stitch the next); station
+visits are nodes of their own in the zone (``pick``/``drop`` with their ``duration``,
+``startCharging``). Zones are released as the reported positions leave them.
+
+What comes in (``state``, ``connection``, ``factsheet``) is queued by the MQTT thread and
+applied in the twin's thread (as it arrives, between steps: :meth:`Vda5050Fleet.take_in`), so
+the control is only ever touched by one thread. ``visualization`` (ten a second per AGV) is
+only kept, the latest per AGV, and read when someone asks for the poses (the page). A
+message that is not JSON or breaks the schema, one from a serial number the fleet does not
+have, and a state that contradicts the AGV's order (it stands in a zone it does not hold, or
+reports a node it was never sent) are each refused, counted and logged; the rest of the
+fleet goes on. An AGV that goes ``CONNECTIONBROKEN`` or ``OFFLINE`` keeps the zones it holds
+(closed to the others) and is planned round; when it is heard again it goes on with its
+order if it still has it, else it is re-initialised: its order is cancelled if it runs one,
+and a new one begins where it stands. An AGV that rejects an order is re-initialised too:
+the plan goes on from where it stands.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import queue
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+from pydantic import ValidationError
+
+from agvtwin.adapters.sim import mission_infos, notice_event
+from agvtwin.adapters.vda5050.common import parse_timestamp
+from agvtwin.adapters.vda5050.listener import StateMapper
+from agvtwin.adapters.vda5050.master import OrderSender, Publisher
+from agvtwin.adapters.vda5050.orders import INTERFACE, Headers, OrderTrack, topic
+from agvtwin.adapters.vda5050.v2_1 import MAJOR, VERSION
+from agvtwin.adapters.vda5050.v2_1.connection import Connection
+from agvtwin.adapters.vda5050.v2_1.factsheet import Factsheet
+from agvtwin.adapters.vda5050.v2_1.instant_actions import InstantActions
+from agvtwin.adapters.vda5050.v2_1.order import Action, ActionParameter
+from agvtwin.adapters.vda5050.v2_1.state import State
+from agvtwin.adapters.vda5050.v2_1.visualization import Visualization
+from agvtwin.errors import ParameterError
+from agvtwin.physical.model import AgvParams
+from agvtwin.physical.sensor import RangeScan
+from agvtwin.sim.master import MasterControl, Step
+from agvtwin.twin.events import Event, PathPlanned, Zone
+from agvtwin.twin.vehicles import MissionInfo, Pose
+
+log = logging.getLogger(__name__)
+
+DONE_STATES = ("FINISHED", "FAILED")
+
+
+@dataclass
+class _Agv:
+    """What the master knows of one AGV beyond the control's plan."""
+
+    name: str
+    index: int
+    manufacturer: str | None = None
+    headers: Headers | None = None
+    sender: OrderSender | None = None
+    orders: int = 0
+    lost: bool = True
+    """Not reachable, or not yet (re-)initialised: the control treats it as absent."""
+    cancelling: bool = False
+    stitch: Step | None = None
+    sent_horizon: tuple[Step, ...] = ()
+    pose: Pose | None = None
+    max_nodes: int | None = None
+    problem: str | None = None
+    instant_ids: int = 0
+    paused: bool = False
+    path: tuple[Zone, ...] = ()
+    way: list[int] | None = None
+
+
+@dataclass
+class FleetFigures:
+    """What the master counted."""
+
+    messages: dict[str, int] = field(default_factory=dict)
+    refused: int = 0
+    unknown: int = 0
+    contradicting: int = 0
+    orders_sent: int = 0
+    rejections: int = 0
+    reinitialised: int = 0
+
+
+class Vda5050Fleet:
+    """The fleet on a broker, as the twin reaches it.
+
+    Args:
+        control: the second layer (the scenario's floor, stations, missions).
+        names: the AGVs' serial numbers, in the control's order.
+        map_id: the map the nodes lie on (the vehicles' ``mapId``).
+        publisher: where messages go (set later with :meth:`connect` for MQTT).
+        interface: the topics' first level.
+        on_params: told the fleet's parameters when factsheets change them.
+        clock: the wall clock (seconds; a test may run its own).
+        wall: the time of day (seconds since the epoch: what state timestamps say).
+    """
+
+    def __init__(
+        self,
+        control: MasterControl,
+        names: Sequence[str],
+        map_id: str,
+        publisher: Publisher | None = None,
+        interface: str = INTERFACE,
+        on_params: Callable[[AgvParams], None] | None = None,
+        clock: Callable[[], float] = time.monotonic,
+        wall: Callable[[], float] = time.time,
+    ) -> None:
+        if len(names) != control.n:
+            raise ParameterError(f"{len(names)} names for a fleet of {control.n} AGVs")
+        self.control, self.map_id, self.interface = control, map_id, interface
+        self.publisher = publisher
+        self.on_params = on_params
+        self._names = list(names)
+        self.agvs = {name: _Agv(name, i) for i, name in enumerate(names)}
+        self.mapper = StateMapper(control.geometry, control.params.battery_wh)
+        self.figures = FleetFigures()
+        self.inbox: queue.Queue[tuple[str, bytes]] = queue.Queue()
+        self.arrived = threading.Event()
+        """Set when a message arrives (the caller may then :meth:`take_in` at once)."""
+        self.lags: deque[float] = deque(maxlen=100_000)
+        """Seconds from each state's timestamp to the twin taking it in (the latest)."""
+        self._stamps: list[float] = []
+        self._shown: dict[str, bytes] = {}  # the latest visualization per AGV, not yet read
+        self._wall = wall
+        self._clock = clock
+        self._start = clock() - control.t
+        self._now = control.t
+        self._outbox: list[Event] = []
+        self._carried: dict[int, tuple[str, float | None]] = {}
+        self._factsheets: dict[str, Factsheet] = {}
+        self._unknown: set[str] = set()
+        self._due: set[int] = set()
+        for i in range(control.n):  # nobody is there until heard
+            control.lost(i)
+
+    # the VehicleAdapter protocol -------------------------------------------------------------
+
+    @property
+    def names(self) -> Sequence[str]:
+        """The fleet's serial numbers."""
+        return self._names
+
+    @property
+    def now(self) -> float:
+        """Seconds since the master started, read from the wall clock (a real fleet runs in
+        real time) when a step begins: one step's events, and what the twin's services do
+        after it, all carry the same time, so they stay in time order."""
+        return self._now
+
+    def advance(self, until: float) -> None:
+        """Apply what arrived, plan, and send what changed (the vehicles run in real time:
+        the caller paces the steps; ``until`` is not waited for)."""
+        self.take_in()
+        control = self.control
+        control.step(self.now)
+        for i in control.stop_charging:
+            self._instant(self._names[i], "stopCharging")
+        control.stop_charging.clear()
+        self._notices()
+        self._orders(control.take_changed())
+        self._paths()
+
+    def take_in(self) -> None:
+        """Apply the messages that arrived (states, connections, factsheets), at the wall
+        clock's time now (the control's clock too: what it notices, a delivery say, is an
+        event of this moment, in time order with the states)."""
+        self.arrived.clear()
+        self._now = max(self._now, self._clock() - self._start)
+        self.control.t = self._now
+        self._drain()
+        self._notices()
+
+    def poll(self) -> list[Event]:
+        """The events since the last poll, in time order; the states among them count in
+        :attr:`lags` (they reach the twin now)."""
+        out, self._outbox = self._outbox, []
+        out.sort(key=lambda e: e.t)
+        if self._stamps:
+            now = self._wall()
+            self.lags.extend(now - stamp for stamp in self._stamps)
+            self._stamps.clear()
+        return out
+
+    def scans(self) -> list[RangeScan]:
+        """No range scans travel over VDA 5050."""
+        return []
+
+    def close_zones(self, zones: set[Zone]) -> list[str]:
+        """Close exactly these zones in the plan; the AGVs replanned."""
+        control = self.control
+        closed = np.zeros(control.lattice.n_vertices, dtype=np.bool_)
+        for a, b in zones:
+            v = control.lattice.vertex_of_zone[a * control.cols + b]
+            if v >= 0:
+                closed[v] = True
+        replanned = [self._names[i] for i in control.close_zones(closed)]
+        self._orders(control.take_changed())
+        self._paths()
+        return replanned
+
+    def send_to_charger(self, agv: str, charger: str, until_wh: float, seconds: float) -> None:
+        """Send an AGV to charge (the plan takes it there; it charges on arrival)."""
+        self.control.send_to_charger(self._agv(agv).index, charger, until_wh, seconds)
+
+    def hold_back(self, agv: str, held: bool) -> None:
+        """No new missions for this AGV (or again)."""
+        self.control.hold_back(self._agv(agv).index, held)
+
+    def resolve(self, agv: str) -> None:
+        """An escape for this AGV at the next plan step."""
+        self.control.unstick(self._agv(agv).index)
+
+    def pause(self, agv: str, paused: bool) -> None:
+        """``startPause`` or ``stopPause``."""
+        a = self._agv(agv)
+        a.paused = paused
+        self._instant(agv, "startPause" if paused else "stopPause")
+
+    def add_mission(self, origin: str, destination: str) -> int:
+        """A new mission, released now."""
+        return self.control.add_mission(origin, destination).id
+
+    def missions(self) -> list[MissionInfo]:
+        """The missions released so far."""
+        return mission_infos(self.control.by_id, self._carried, self.control.t)
+
+    def poses(self) -> list[Pose]:
+        """Every AGV's pose as last reported (where it was planned to stand if never)."""
+        for serial in list(self._shown):
+            self._apply(f"{self.interface}/{MAJOR}/-/{serial}/visualization",
+                        self._shown.pop(serial))  # fmt: skip
+        out = []
+        for name, a in self.agvs.items():
+            if a.pose is None:
+                x, y = self.control.centre(int(self.control.zone[a.index]))
+                wx, wy = self.control.geometry.corner.apply(x, y)
+                out.append(Pose(name, float(wx), float(wy), 0.0, 0.0))
+            else:
+                out.append(a.pose)
+        return out
+
+    def waiting(self) -> list[tuple[str, Zone, Zone]]:
+        """The paper planner's waiting AGVs, waiting zones and collision areas."""
+        control = self.control
+        waits = getattr(control.planner, "waits", {})
+        zone, cols = control.lattice.zone_of_vertex, control.cols
+        return [
+            (self._names[i], divmod(int(zone[w]), cols), divmod(int(zone[c]), cols))
+            for i, (w, c) in sorted(waits.items())
+        ]
+
+    def summary(self) -> dict[str, object]:
+        """What the master counted (messages in, refused, orders out, re-initialisations),
+        and how late the last thousand states reached the twin (median, p99, ms)."""
+        out: dict[str, object] = asdict(self.figures)
+        recent = np.array(list(self.lags)[-1000:]) * 1000.0
+        out["state_lag_ms"] = None if not recent.size else {
+            "median": round(float(np.median(recent)), 1),
+            "p99": round(float(np.percentile(recent, 99)), 1),
+        }  # fmt: skip
+        return out
+
+    # what arrives --------------------------------------------------------------------------------
+
+    def receive(self, topic_name: str, payload: bytes) -> None:
+        """A message from the broker (the MQTT thread): queued for the twin, or (the poses of
+        ``visualization``) kept until asked for."""
+        if topic_name.endswith("/visualization"):
+            serial = topic_name.rsplit("/", 2)[-2]
+            if serial in self.agvs:
+                self._shown[serial] = payload
+                return
+        self.inbox.put((topic_name, payload))
+        self.arrived.set()
+
+    def subscriptions(self) -> tuple[str, ...]:
+        """The topic filters the master listens to."""
+        return tuple(f"{self.interface}/{MAJOR}/+/+/{k}"
+                     for k in ("state", "connection", "factsheet", "visualization"))  # fmt: skip
+
+    def _drain(self) -> None:
+        while True:
+            try:
+                topic_name, payload = self.inbox.get_nowait()
+            except queue.Empty:
+                return
+            self._apply(topic_name, payload)
+
+    def _apply(self, topic_name: str, payload: bytes) -> None:
+        levels = topic_name.split("/")
+        kind = levels[-1]
+        figures = self.figures
+        figures.messages[kind] = figures.messages.get(kind, 0) + 1
+        serial = levels[-2] if len(levels) >= 5 else ""
+        a = self.agvs.get(serial)
+        if a is None:
+            figures.unknown += 1
+            if serial not in self._unknown:
+                self._unknown.add(serial)
+                log.warning("a %s message from %r, which is not in the fleet (%s): ignored",
+                            kind, serial, ", ".join(self._names))  # fmt: skip
+            return
+        try:
+            if kind == "state":
+                self._state(a, levels[-3], State.decode(payload))
+            elif kind == "connection":
+                self._connection(a, Connection.decode(payload))
+            elif kind == "factsheet":
+                self._factsheet(a, Factsheet.decode(payload))
+            elif kind == "visualization":
+                v = Visualization.decode(payload)
+                if v.agv_position is not None:
+                    speed = math.hypot(v.velocity.vx or 0.0, v.velocity.vy or 0.0) if (
+                        v.velocity is not None) else 0.0  # fmt: skip
+                    p = v.agv_position
+                    a.pose = Pose(a.name, p.x, p.y, p.theta, speed)
+        except (ValidationError, json.JSONDecodeError, UnicodeDecodeError, ValueError) as exc:
+            figures.refused += 1
+            log.warning("%s: refused a %s message: %s", a.name, kind, _why(exc))
+
+    def _connection(self, a: _Agv, c: Connection) -> None:
+        self._outbox.extend(self.mapper.connection(self.now, c))
+        if c.connection_state != "ONLINE" and not a.lost:
+            log.warning("%s is %s: planned round until it is heard again", a.name,
+                        c.connection_state)  # fmt: skip
+            a.lost = True
+            self.control.lost(a.index)
+            self._orders(self.control.take_changed())
+
+    def _factsheet(self, a: _Agv, f: Factsheet) -> None:
+        self._factsheets[a.name] = f
+        limits = f.protocol_limits.max_array_lens
+        a.max_nodes = limits.order_nodes if limits is not None else None
+        if a.sender is not None:
+            a.sender.max_nodes = a.max_nodes
+        self._fleet_params()
+
+    def _fleet_params(self) -> None:
+        """The planner's speed and footprint from the factsheets: the slowest AGV's top speed,
+        the largest footprint (the control plans one type of AGV)."""
+        sheets = list(self._factsheets.values())
+        control = self.control
+        base = control.setup.params
+        speed = min([f.physical_parameters.speed_max for f in sheets] + [base.max_speed])
+        radius = max([_radius(f) for f in sheets] + [0.0]) or base.footprint_radius
+        params = replace(control.params, max_speed=speed, footprint_radius=radius)
+        if params == control.params:
+            return
+        if 2 * radius + 0.04 >= control.size:
+            log.error("an AGV %.2f m across does not fit the zones of %g m: planning with %.2f m",
+                      2 * radius, control.size, 2 * control.params.footprint_radius)  # fmt: skip
+            params = replace(params, footprint_radius=control.params.footprint_radius)
+        control.params = params
+        control.reach = params.footprint_radius + (control.reach - base.footprint_radius)
+        if self.on_params is not None:
+            self.on_params(params)
+
+    def _state(self, a: _Agv, manufacturer: str, s: State) -> None:
+        sent = parse_timestamp(s.timestamp)  # a state whose time cannot be read: refused
+        control, i = self.control, a.index
+        if a.manufacturer is None:
+            a.manufacturer = manufacturer
+            a.headers = Headers(VERSION, manufacturer, a.name)
+        pos = s.agv_position
+        if pos is None:
+            raise ValueError("a state without a position: the master needs one")
+        x, y = control.grid(pos.x, pos.y)
+        v = s.velocity  # the pose until a visualization (optional in VDA 5050) says more
+        a.pose = Pose(a.name, pos.x, pos.y, pos.theta,
+                      math.hypot(v.vx or 0.0, v.vy or 0.0) if v is not None else 0.0)  # fmt: skip
+        if a.lost:
+            self._rejoin(a, s, x, y)
+            if a.lost:
+                return
+        sender = a.sender
+        if sender is not None:
+            sender.heard(s)
+            sender.tick(self.now)
+            if sender.rejected is not None:
+                self.figures.rejections += 1
+                log.warning("%s rejected order %s: %s; planning it anew", a.name,
+                            sender.track.order_id, sender.rejected)  # fmt: skip
+                self._restart(a)
+                return
+        done = self._done(a, s)
+        problem = control.heard(i, x, y, done, s.battery_state.battery_charge / 100
+                                * control.params.battery_wh)  # fmt: skip
+        if problem is not None:
+            self.figures.contradicting += 1
+            if problem != a.problem:
+                log.warning("%s: a state that contradicts its order, not used: %s "
+                            "(x=%.2f, y=%.2f on map %s)", a.name, problem, pos.x, pos.y,
+                            pos.map_id)  # fmt: skip
+            a.problem = problem
+            return
+        a.problem = None
+        self._outbox.extend(self.mapper.state(self.now, s))
+        self._stamps.append(sent.timestamp())
+
+    def _done(self, a: _Agv, s: State) -> int:
+        """The index of the last step AGV ``a`` has done, from its state (-1: none yet)."""
+        if a.sender is None or s.order_id != a.sender.track.order_id or not s.last_node_id:
+            return -1
+        done = s.last_node_sequence_id // 2
+        running = {x.action_id for x in s.action_states if x.action_status not in DONE_STATES}
+        for step in self.control.base[a.index]:
+            visit = step.index == done and step.dwell is not None
+            if visit and any(act.action_id in running for act in self._actions(a, step)):
+                return done - 1  # arrived, the visit goes on
+        return done
+
+    def _rejoin(self, a: _Agv, s: State, x: float, y: float) -> None:
+        """A state from an AGV the control has as absent: go on, or begin afresh."""
+        keep = a.sender is not None and s.order_id == a.sender.track.order_id
+        if not keep and s.node_states:  # it still runs an order of ours from before
+            if not a.cancelling:
+                a.cancelling = True
+                self._instant(a.name, "cancelOrder")
+            return
+        a.cancelling = False
+        problem = self.control.rejoin(a.index, x, y, keep)
+        if problem is not None:
+            if problem != a.problem:
+                log.warning("%s cannot be planned: %s", a.name, problem)
+            a.problem = problem
+            return
+        if not keep:
+            a.sender, a.stitch, a.sent_horizon = None, None, ()
+            if a.orders:
+                self.figures.reinitialised += 1
+                log.info("%s re-initialised in zone %s", a.name,
+                         self.control._zone_of(int(self.control.zone[a.index])))  # fmt: skip
+        a.lost, a.problem = False, None
+        if a.paused:
+            self._instant(a.name, "startPause")
+
+    def _restart(self, a: _Agv) -> None:
+        a.lost = True
+        a.sender = None
+        self.control.lost(a.index)
+
+    # what is sent ---------------------------------------------------------------------------------
+
+    def _orders(self, changed: Sequence[int]) -> None:
+        """Send an order or update to each AGV whose plan changed (one in flight at a time)."""
+        self._due.update(changed)
+        for i in sorted(self._due):
+            a = self.agvs[self._names[i]]
+            if a.lost or a.headers is None:
+                continue
+            if a.sender is not None and not a.sender.acknowledged:
+                a.sender.tick(self.now)
+                continue
+            self._due.discard(i)
+            self._send(a)
+
+    def _send(self, a: _Agv) -> None:
+        control, i = self.control, a.index
+        base = list(control.base[i])
+        horizon = control.horizon(i)
+        if a.sender is None or a.stitch is None:
+            assert a.headers is not None and a.manufacturer is not None
+            a.orders += 1
+            order_id = f"{a.name}-{a.orders}"
+            start = Step(0, int(control.zone[i]))  # where it stands, before its base
+            track = OrderTrack(order_id, self._zone(start.vertex))
+            a.sender = OrderSender(
+                self.publisher or _NOWHERE,
+                topic(self.interface, MAJOR, a.manufacturer, a.name, "order"),
+                a.headers, track, self.map_id, self._centre, a.max_nodes,
+            )  # fmt: skip
+            a.stitch, new = start, base
+            deviation = control.size / math.sqrt(2)
+        else:
+            new = [s for s in base if s.index > a.stitch.index]
+            if not new and tuple(horizon) == a.sent_horizon:
+                return
+            deviation = None
+        steps = [a.stitch, *new, *horizon]
+        if a.max_nodes is not None and len(new) + 1 > a.max_nodes:
+            new = new[: a.max_nodes - 1]  # the rest of the base next time
+            steps = [a.stitch, *new]
+            self._due.add(i)
+        a.sender.send([self._zone(s.vertex) for s in steps], len(new), self.now,
+                      [self._actions(a, s) for s in steps], deviation)  # fmt: skip
+        self.figures.orders_sent += 1
+        if new:
+            a.stitch = new[-1]
+        a.sent_horizon = tuple(horizon)
+
+    def _actions(self, a: _Agv, step: Step) -> list[Action]:
+        kind = step.action
+        if kind is None or a.sender is None:
+            return []
+        assert step.dwell is not None
+        action_id = f"{a.sender.track.order_id}-{step.index}-{kind}"
+        if kind == "charge":
+            return [Action(action_type="startCharging", action_id=action_id,
+                           blocking_type="HARD")]  # fmt: skip
+        return [Action(action_type=kind, action_id=action_id, blocking_type="HARD",
+                       action_parameters=[ActionParameter(key="duration",
+                                                          value=step.dwell.seconds)])]  # fmt: skip
+
+    def _instant(self, agv: str, kind: str) -> None:
+        a = self._agv(agv)
+        if a.headers is None or a.manufacturer is None:
+            return  # never heard: nothing to tell it yet
+        a.instant_ids += 1
+        message = InstantActions(**a.headers.next("instantActions"), actions=[Action(
+            action_type=kind, action_id=f"{agv}-{kind}-{a.instant_ids}", blocking_type="NONE",
+        )])  # fmt: skip
+        (self.publisher or _NOWHERE).publish(
+            topic(self.interface, MAJOR, a.manufacturer, agv, "instantActions"),
+            message.encode(), "instantActions",
+        )  # fmt: skip
+
+    def _notices(self) -> None:
+        control = self.control
+        for n in control.notices:
+            event = notice_event(n, self._names[n.agv], self._carried)
+            if event is not None:
+                self._outbox.append(event)
+        control.notices.clear()
+
+    def _paths(self) -> None:
+        """A :class:`PathPlanned` for each AGV whose way changed."""
+        control, cols, t = self.control, self.control.cols, self.now
+        for i, way in enumerate(control.ways()):
+            a = self.agvs[self._names[i]]
+            if way is a.way:
+                continue  # the same way as last time (the control keeps it while unchanged)
+            a.way = way
+            zones = control.lattice.zone_of_vertex[np.array(way)]
+            path = tuple((int(z) // cols, int(z) % cols) for z in zones)
+            if path != a.path and a.headers is not None:
+                a.path = path
+                self._outbox.append(PathPlanned(t, a.name, path))
+
+    # helpers -------------------------------------------------------------------------------------
+
+    def _agv(self, name: str) -> _Agv:
+        if name not in self.agvs:
+            raise ParameterError(f"unknown AGV {name!r}; the fleet is {', '.join(self._names)}")
+        return self.agvs[name]
+
+    def _zone(self, v: int) -> Zone:
+        a, b = divmod(int(self.control.lattice.zone_of_vertex[v]), self.control.cols)
+        return (a, b)
+
+    def _centre(self, zone: Zone) -> tuple[float, float]:
+        x, y = self.control.geometry.centres(zone[0], zone[1])
+        return float(x), float(y)
+
+
+def _why(exc: Exception) -> str:
+    """One line on what is wrong with a message (pydantic's first error, and how many)."""
+    if not isinstance(exc, ValidationError):
+        return str(exc).splitlines()[0]
+    errors = exc.errors()
+    first = errors[0]
+    where = ".".join(str(p) for p in first["loc"]) or "the message"
+    more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+    return f"{where}: {first['msg']}{more}"
+
+
+def _radius(f: Factsheet) -> float:
+    """An AGV's footprint radius: its envelope's farthest point, else half its diagonal."""
+    points = [p for e in f.agv_geometry.envelopes2d or [] for p in e.polygon_points]
+    if points:
+        return max(math.hypot(p.x, p.y) for p in points)
+    phys = f.physical_parameters
+    return math.hypot(phys.width, phys.length) / 2
+
+
+class _Nowhere:
+    def publish(self, topic: str, payload: bytes, name: str) -> None:
+        log.debug("not connected: %s dropped", topic)
+
+
+_NOWHERE = _Nowhere()

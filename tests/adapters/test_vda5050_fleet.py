@@ -1,0 +1,238 @@
+"""The master control (:class:`Vda5050Fleet` over :class:`MasterControl`) with simulated VDA
+5050 vehicles wired to it in process, on a clock the test runs: missions are delivered through
+orders, no two AGVs meet, every message sent validates, and lost, refusing, lying and unknown
+vehicles are dealt with while the fleet goes on."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+
+from agvtwin.adapters.vda5050.agv_sim import fleet_from_scenario
+from agvtwin.adapters.vda5050.fleet import Vda5050Fleet
+from agvtwin.adapters.vda5050.orders import Headers, topic
+from agvtwin.adapters.vda5050.v2_1 import VERSION
+from agvtwin.adapters.vda5050.v2_1.connection import Connection
+from agvtwin.adapters.vda5050.v2_1.instant_actions import InstantActions
+from agvtwin.adapters.vda5050.v2_1.order import Order
+from agvtwin.adapters.vda5050.vehicle import Vehicle
+from agvtwin.sim.master import MasterControl
+from agvtwin.sim.scenario import find_scenario, load_scenario, resolve
+from agvtwin.twin.events import ConnectionChanged, MissionAssigned, MissionFinished
+from tests.adapters.test_vda5050_messages import _valid
+
+DT = 0.05
+
+
+@dataclass
+class Floor:
+    """A master and its vehicles, messages passed by hand, time run by the test."""
+
+    fleet: Vda5050Fleet
+    vehicles: dict[str, Vehicle]
+    t: float = 0.0
+    sent: list[tuple[str, bytes]] = field(default_factory=list)
+    events: list[object] = field(default_factory=list)
+    off: set[str] = field(default_factory=set)
+    """Vehicles whose process is 'killed': they neither drive nor hear nor speak."""
+    closest: float = math.inf
+    headers: dict[str, Headers] = field(default_factory=dict)
+    ticks: int = 0
+    last_t: float = 0.0
+    out_of_order: int = 0
+
+    def publish(self, name: str, payload: bytes, kind: str) -> None:
+        self.sent.append((name, payload))
+        serial = name.split("/")[-2]
+        if serial in self.off:
+            return
+        v = self.vehicles[serial]
+        if kind == "order":
+            v.receive_order(Order.decode(payload))
+        else:
+            v.instant(InstantActions.decode(payload))
+            self.say(v, "state")
+
+    def say(self, v: Vehicle, kind: str) -> None:
+        h = self.headers.setdefault(v.serial, Headers(VERSION, "agvtwin", v.serial)).next(kind)
+        message = getattr(v, kind)(h)
+        self.fleet.receive(topic("uagv", "v2", "agvtwin", v.serial, kind), message.encode())
+
+    def run(self, seconds: float) -> None:
+        end = self.t + seconds
+        while self.t < end - 1e-9:
+            self.t += DT
+            self.ticks += 1
+            on = [v for s, v in self.vehicles.items() if s not in self.off]
+            for v in on:
+                if v.step(DT) or self.ticks % 20 == 0:
+                    self.say(v, "state")
+            every = list(self.vehicles.values())
+            for k, a in enumerate(every):
+                for b in every[k + 1 :]:
+                    self.closest = min(self.closest, math.hypot(a.x - b.x, a.y - b.y))
+            if self.ticks % 2 == 0:
+                self.fleet.advance(self.t)
+            else:  # between steps, as the live twin takes states in when they arrive
+                self.fleet.take_in()
+            for e in self.fleet.poll():
+                self.out_of_order += e.t < self.last_t  # the twin would refuse it
+                self.last_t = max(self.last_t, e.t)
+                self.events.append(e)
+
+    def delivered(self, agv: str | None = None) -> list[int]:
+        return [e.mission for e in self.events
+                if isinstance(e, MissionFinished) and (agv is None or e.agv == agv)]  # fmt: skip
+
+
+def _floor(name: str = "factory-twin", vehicles: list[Vehicle] | None = None) -> Floor:
+    path = find_scenario(name)
+    spec = load_scenario(path)
+    setup, options, _ = resolve(spec, path.parent, duration=3600.0)
+    vehicles = vehicles or fleet_from_scenario(path)
+    floor = Floor(None, {v.serial: v for v in vehicles})  # type: ignore[arg-type]
+    floor.fleet = Vda5050Fleet(MasterControl(setup, options), [v.serial for v in vehicles],
+                               spec.name, floor, clock=lambda: floor.t)  # fmt: skip
+    for v in vehicles:
+        floor.say(v, "factsheet")
+    return floor
+
+
+def test_missions_are_delivered_through_orders_no_two_agvs_meet_and_every_message_validates():
+    floor = _floor()
+    floor.run(600.0)
+    delivered = floor.delivered()
+    assert len(delivered) >= 6 and len(delivered) == len(set(delivered))
+    radius = floor.fleet.control.params.footprint_radius
+    assert floor.closest >= 2 * radius  # footprints never overlap
+    assert floor.fleet.figures.contradicting == 0 and floor.fleet.figures.rejections == 0
+    assert floor.out_of_order == 0, "events the twin would refuse: not in time order"
+    kinds = Counter(name.rsplit("/", 1)[-1] for name, _ in floor.sent)
+    assert kinds["order"] > 50
+    actions = Counter()
+    for name, payload in floor.sent:
+        message = json.loads(payload)
+        _valid("2.1.0", name.rsplit("/", 1)[-1], message)
+        for node in message.get("nodes", []):
+            actions.update(a["actionType"] for a in node["actions"])
+    assert actions["pick"] > 0 and actions["drop"] > 0
+    # the base is only ever what the AGV holds: a node released once stays so in updates
+    orders = [Order.decode(p) for n, p in floor.sent if n.endswith("agv-1/order")]
+    released: dict[tuple[str, int], bool] = {}
+    for o in orders:
+        for node in o.nodes:
+            key = (o.order_id, node.sequence_id)
+            assert not released.get(key) or node.released, "a released node taken back"
+            released[key] = node.released
+
+
+def test_a_factsheet_limits_the_nodes_of_every_order():
+    path = find_scenario("factory-twin")
+    vehicles = fleet_from_scenario(path)
+    for v in vehicles:
+        v.max_nodes = 3
+    floor = _floor(vehicles=vehicles)
+    floor.run(300.0)
+    assert floor.delivered()
+    nodes = [len(Order.decode(p).nodes) for n, p in floor.sent if n.endswith("/order")]
+    assert max(nodes) == 3
+    assert floor.fleet.figures.rejections == 0
+
+
+def test_the_factsheets_speed_and_size_go_to_the_planner_and_the_twin():
+    path = find_scenario("factory-twin")
+    vehicles = fleet_from_scenario(path)
+    vehicles[0].params = type(vehicles[0].params)(**{**vehicles[0].params.__dict__,
+                                                     "max_speed": 0.5})  # fmt: skip
+    told = []
+    floor = _floor(vehicles=vehicles)
+    floor.fleet.on_params = told.append
+    floor.say(vehicles[0], "factsheet")
+    floor.run(1.0)
+    assert floor.fleet.control.params.max_speed == 0.5
+    assert told and told[-1].max_speed == 0.5
+
+
+class Refusing(Vehicle):
+    """A vehicle that refuses its first two orders (orderError)."""
+
+    refused: int = 0
+
+    def receive_order(self, order: Order) -> None:
+        if self.refused < 2 and order.order_id != self.order_id:
+            self.refused += 1
+            self._reject("orderError", "not now", order)
+            return
+        super().receive_order(order)
+
+
+def test_an_agv_that_rejects_an_order_gets_a_new_plan_and_delivers():
+    path = find_scenario("factory-twin")
+    vehicles = fleet_from_scenario(path)
+    first = vehicles[0]
+    vehicles[0] = Refusing(first.serial, first.x, first.y, first.theta, first.map_id,
+                           first.params, first.charge, first.chargers)  # fmt: skip
+    floor = _floor(vehicles=vehicles)
+    floor.run(600.0)
+    assert floor.fleet.figures.rejections >= 2
+    ids = {Order.decode(p).order_id for n, p in floor.sent if n.endswith("agv-1/order")}
+    assert len(ids) >= 3  # each rejection: a new order from where it stands
+    assert floor.delivered("agv-1"), "the AGV that refused twice never delivered"
+    assert floor.closest >= 2 * floor.fleet.control.params.footprint_radius
+
+
+def test_a_lost_agv_is_planned_round_its_mission_goes_to_another_and_it_comes_back():
+    floor = _floor()
+    floor.run(60.0)
+    carrying = {e.agv: e.mission for e in floor.events if isinstance(e, MissionAssigned)}
+    lost = next(a for a, m in carrying.items() if m not in floor.delivered())
+    mission = carrying[lost]
+    done_before = len(floor.delivered(lost))
+    v = floor.vehicles[lost]
+    floor.off.add(lost)  # its process is killed: its last will says so
+    broken = Connection(**floor.headers[lost].next("connection"),
+                        connection_state="CONNECTIONBROKEN")  # fmt: skip
+    floor.fleet.receive(topic("uagv", "v2", "agvtwin", lost, "connection"), broken.encode())
+    floor.run(400.0)
+    assert any(isinstance(e, ConnectionChanged) and e.agv == lost and not e.connected
+               for e in floor.events)  # fmt: skip
+    others = floor.delivered()
+    assert len(others) >= 4 and len(floor.delivered(lost)) == done_before
+    if not any(s.action == "pick" for s in floor.fleet.control.base[floor.fleet.agvs[lost].index]):
+        assert mission in others  # not picked up yet: another AGV took it
+    assert floor.closest >= 2 * floor.fleet.control.params.footprint_radius
+    # it comes back where it stopped, a fresh process that knows no order
+    fresh = Vehicle(v.serial, v.x, v.y, v.theta, v.map_id, v.params, v.charge, v.chargers)
+    floor.vehicles[lost] = fresh
+    floor.off.discard(lost)
+    floor.say(fresh, "factsheet")
+    floor.run(400.0)
+    assert floor.fleet.figures.reinitialised == 1
+    assert floor.out_of_order == 0
+    assert len(floor.delivered(lost)) > done_before, "the AGV that came back got no work done"
+    assert floor.closest >= 2 * floor.fleet.control.params.footprint_radius
+
+
+def test_bad_messages_unknown_serials_and_lying_states_are_refused_and_the_fleet_goes_on():
+    floor = _floor()
+    floor.run(100.0)
+    before = len(floor.delivered())
+    state_topic = topic("uagv", "v2", "agvtwin", "agv-1", "state")
+    floor.fleet.receive(state_topic, b"{not json")
+    floor.fleet.receive(state_topic, json.dumps({"headerId": "x"}).encode())  # breaks the schema
+    stranger = Vehicle("agv-99", 1.0, 1.0, 0.0, "factory-twin")
+    h = Headers(VERSION, "agvtwin", "agv-99")
+    floor.fleet.receive(topic("uagv", "v2", "agvtwin", "agv-99", "state"),
+                        stranger.state(h.next("state")).encode())  # fmt: skip
+    liar = floor.vehicles["agv-2"]
+    x = liar.x
+    liar.x += 30.0  # the state says it is somewhere it holds no zone
+    floor.say(liar, "state")
+    liar.x = x
+    floor.run(300.0)
+    f = floor.fleet.figures
+    assert f.refused == 2 and f.unknown == 1 and f.contradicting >= 1
+    assert len(floor.delivered()) >= before + 3
+    assert floor.closest >= 2 * floor.fleet.control.params.footprint_radius
