@@ -10,7 +10,19 @@ import sys
 
 import typer
 
-from agvtwin.cli import agv_sim, bench, floor, lorr, plan, render, replay, serve, simulate, uml
+from agvtwin.cli import (
+    agv_sim,
+    bench,
+    experiment,
+    floor,
+    lorr,
+    plan,
+    render,
+    replay,
+    serve,
+    simulate,
+    uml,
+)
 from agvtwin.errors import AgvtwinError
 
 app = typer.Typer(
@@ -31,6 +43,7 @@ app.command(name="serve")(serve.serve_command)
 app.command(name="render")(render.render_command)
 app.command(name="agv-sim")(agv_sim.agv_sim_command)
 app.command(name="uml")(uml.uml_command)
+app.command(name="experiment")(experiment.experiment_command)
 app.add_typer(bench.app, name="bench")
 
 
