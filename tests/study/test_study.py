@@ -170,3 +170,6 @@ def test_the_report_has_its_tables_plots_and_the_fleet_size_for_the_target(
         size = fleet_for(ps, 60.0)
         assert f"| {variant} | {size if size is not None else 'none measured'}" in report
     assert json.loads((out / RESULTS).read_text().splitlines()[0])["soc"][0][0] == 0.0
+    beyond = study.model_copy(update={"target_throughput": 1e6})
+    report = write_report(beyond, rows, out, "a test machine", 1.0).read_text()
+    assert report.count("none measured (best ") == 2  # no fleet meets it: the best is named

@@ -118,9 +118,8 @@ def write_report(
         for variant, ps in points.items():
             size = fleet_for(ps, target)
             best = max(p.throughput for p in ps)
-            lines.append(
-                f"| {variant} | {size if size is not None else f'none (best {best:.0f}/h)'} |"
-            )
+            answer = str(size) if size is not None else f"none measured (best {best:.0f}/h)"
+            lines.append(f"| {variant} | {answer} |")
     if failed:
         lines += ["", "**Failed runs:**", ""]
         lines += [f"- `{r['key']}`: {r['error']}" for r in failed]
