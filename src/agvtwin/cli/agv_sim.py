@@ -11,8 +11,8 @@ import typer
 
 from agvtwin.adapters.vda5050.agv_sim import SimulatedFleet, fleet_from_scenario
 from agvtwin.adapters.vda5050.orders import INTERFACE
+from agvtwin.cli.broker import fleet_broker
 from agvtwin.cli.output import console as make_console
-from agvtwin.cli.serve import fleet_broker
 from agvtwin.errors import ParameterError
 from agvtwin.sim.scenario import find_scenario
 

@@ -6,14 +6,13 @@ import ipaddress
 import os
 import secrets
 import socket
-from dataclasses import replace
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from agvtwin.adapters.vda5050.mqtt import Broker
 from agvtwin.adapters.vda5050.orders import INTERFACE
+from agvtwin.cli.broker import fleet_broker
 from agvtwin.cli.output import console as make_console
 from agvtwin.errors import ParameterError
 from agvtwin.gui.live import Source, check_speed, live_run
@@ -178,25 +177,3 @@ def _replay(db: str, scenario: str, speed: float) -> Source:
     if database_url(db).startswith("sqlite") and not Path(db).is_file():
         raise HistoryError(f"{db}: no such history database (agvtwin simulate --db {db} makes one)")
     return replay_run(db, scenario, speed)
-
-
-def fleet_broker(
-    url: str,
-    username: str | None,
-    password_file: Path | None,
-    tls: bool = False,
-    ca_file: Path | None = None,
-) -> Broker:
-    """The broker of ``--vda5050`` (or ``--broker``) with its credentials: the password is
-    read from a file, so that it is in no command line and no log."""
-    password = None
-    if password_file is not None:
-        if not password_file.is_file():
-            raise ParameterError(f"--password-file {password_file}: no such file")
-        password = password_file.read_text().strip()
-    if ca_file is not None and not ca_file.is_file():
-        raise ParameterError(f"--ca-file {ca_file}: no such file")
-    broker = Broker.parse(url, username, password)
-    if tls or ca_file is not None:
-        broker = replace(broker, tls=True, ca_file=str(ca_file) if ca_file else None)
-    return broker

@@ -26,7 +26,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from agvtwin.errors import ParameterError
 from agvtwin.floor.domain import ZoneGeometry
 from agvtwin.planning.lattice import lattice_of
 from agvtwin.sim.closures import Closures
@@ -94,10 +93,6 @@ class MasterControl(SecondLayer, Closures):
         self.charge_wh = np.full(n, self.params.battery_wh)
         self.stop_charging: list[int] = []
         """AGVs to be told to stop charging (their visit is over)."""
-        self.contradictions = 0
-        cx, cy = self.centre(starts)
-        self.last_xy = [(float(a), float(b)) for a, b in zip(cx, cy, strict=True)]
-        """Where each AGV last reported standing (grid frame)."""
         # what the engine's closures and ways read of a first layer that is not here
         self.exit = np.full(n, -1, dtype=np.int64)
         self.cut_at = np.full(n, -1, dtype=np.int64)
@@ -190,11 +185,9 @@ class MasterControl(SecondLayer, Closures):
         self.charge_wh[i] = charge_wh
         base = self.base[i]
         if done >= int(self.next_index[i]):
-            self.contradictions += 1
             return f"reports step {done} done, but its order holds {int(self.next_index[i]) - 1}"
         zone = self._vertex_at(x, y)
         if zone is None or zone not in self.held[i]:
-            self.contradictions += 1
             if zone is None:
                 return "reports standing off the floor"
             return f"reports standing in zone {self._zone_of(zone)}, which it does not hold"
@@ -206,7 +199,6 @@ class MasterControl(SecondLayer, Closures):
             else:
                 self._visited(i, step)
         self.zone[i] = zone
-        self.last_xy[i] = (x, y)
         held = self.held[i]
         behind = list(held)[: held.index(zone)]  # the zones after it are ahead
         for v in behind:
@@ -295,7 +287,6 @@ class MasterControl(SecondLayer, Closures):
             if not r.queued(i, v):
                 r.plan(i, v)
         self.held[i] = deque([*touched[1:], zone])  # the zone it stands in last: none ahead
-        self.last_xy[i] = (x, y)
         # AGVs planned into these zones after it were planned while it was thought elsewhere:
         # cut them before (else two plans cross here), and those queued behind them too
         cut = []
@@ -312,15 +303,6 @@ class MasterControl(SecondLayer, Closures):
         self._absence_changed = True
         self.dirty[i] = True
         return None
-
-    def restart_order(self, i: int) -> None:
-        """AGV i's order was refused or cancelled: its base is void, it stands where it last
-        reported, and its next order begins there (the plan goes on from there)."""
-        x, y = self.last_xy[i]
-        self.lost(i)
-        problem = self.rejoin(i, x, y, keep_order=False)
-        if problem is not None:  # it still holds where it stands: cannot happen
-            raise ParameterError(f"AGV {i}: {problem}")
 
     # geometry -----------------------------------------------------------------------------------
 

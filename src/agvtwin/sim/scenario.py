@@ -26,7 +26,7 @@ from collections.abc import Sequence
 from dataclasses import fields
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, TypeVar
 
 import numpy as np
 import yaml
@@ -43,6 +43,9 @@ from agvtwin.sim.missions import listed_missions, matrix_missions
 from agvtwin.sim.world import Pallet, Walker, World
 
 HEADINGS = {"E": 0, "S": 1, "W": 2, "N": 3}
+
+
+M = TypeVar("M", bound=BaseModel)
 
 
 class ScenarioError(AgvtwinError):
@@ -348,18 +351,27 @@ def find_scenario(name_or_path: str) -> Path:
 
 def load_scenario(path: Path) -> Scenario:
     """Read and validate a scenario file."""
+    return load_yaml_model(path, Scenario, ScenarioError, "scenario", "name:, floor:, fleet:")
+
+
+def load_yaml_model(
+    path: Path, model: type[M], error: type[AgvtwinError], noun: str, keys: str
+) -> M:
+    """Read a YAML file into ``model``; every problem raises ``error`` with a message naming
+    the file (and, for the model's checks, each field: see ``describe_validation_error``).
+    ``noun`` and ``keys`` say what the file is (``scenario``, ``name:, floor:, fleet:``)."""
     try:
         raw = yaml.safe_load(path.read_text())
     except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read the scenario ({exc.strerror})") from exc
+        raise error(f"{path}: cannot read the {noun} ({exc.strerror})") from exc
     except yaml.YAMLError as exc:
-        raise ScenarioError(f"{path}: not valid YAML ({exc})") from exc
+        raise error(f"{path}: not valid YAML ({exc})") from exc
     if not isinstance(raw, dict):
-        raise ScenarioError(f"{path}: a scenario is a YAML mapping (name:, floor:, fleet:, ...)")
+        raise error(f"{path}: a {noun} is a YAML mapping ({keys}, ...)")
     try:
-        return Scenario.model_validate(raw)
+        return model.model_validate(raw)
     except ValidationError as exc:
-        raise ScenarioError(describe_validation_error(str(path), exc)) from exc
+        raise error(describe_validation_error(str(path), exc)) from exc
 
 
 def map_path(scenario: Scenario, base: Path) -> Path:

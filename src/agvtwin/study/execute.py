@@ -85,7 +85,7 @@ def execute(
     if not left:
         return state
     path = folder / RESULTS
-    cut = path.is_file() and path.stat().st_size > 0 and not path.read_bytes().endswith(b"\n")
+    cut = path.is_file() and path.stat().st_size > 0 and _last_byte(path) != b"\n"
     with path.open("a") as out:
         if cut:  # the last line was cut short by an interruption: begin on a line of our own
             out.write("\n")
@@ -98,6 +98,12 @@ def execute(
             if progress is not None:
                 progress(state, row)
     return state
+
+
+def _last_byte(path: Path) -> bytes:
+    with path.open("rb") as f:
+        f.seek(-1, os.SEEK_END)
+        return f.read(1)
 
 
 def _on_pool(runs: list[Run], workers: int | None) -> Iterator[dict[str, Any]]:

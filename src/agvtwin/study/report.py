@@ -17,8 +17,9 @@ from typing import Any
 import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 
-from agvtwin.study.run import mean_soc
 from agvtwin.study.spec import PARAMETERS, Study
 
 matplotlib.use("Agg")  # files only, no display
@@ -146,14 +147,7 @@ def _lines(
         ax.axhline(target, color="grey", linestyle="--", linewidth=1, label=f"target {target:g}/h")
     if field == "deadlock_share":
         ax.set_ylim(-0.05, 1.05)
-    ax.set_xlabel("AGVs")
-    ax.set_ylabel(label)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(fig, ax, path, "AGVs", label)
 
 
 def _soc(rows: list[dict[str, Any]], path: Path) -> Path | None:
@@ -169,14 +163,29 @@ def _soc(rows: list[dict[str, Any]], path: Path) -> Path | None:
         t, mean = mean_soc([r for r in finished
                             if variant_of(r) == variant and int(r["agvs"]) == agvs])  # fmt: skip
         ax.plot(t / 60.0, mean * 100.0, label=f"{variant}, {agvs} AGVs")
-    ax.set_xlabel("minutes")
-    ax.set_ylabel("mean state of charge (%)")
+    return _save(fig, ax, path, "minutes", "mean state of charge (%)")
+
+
+def _save(fig: Figure, ax: Axes, path: Path, x: str, y: str) -> Path:
+    """A line plot's axes, grid and legend; written to ``path`` and closed."""
+    ax.set_xlabel(x)
+    ax.set_ylabel(y)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+def mean_soc(rows: list[dict[str, Any]]) -> tuple[np.ndarray[Any, Any], np.ndarray[Any, Any]]:
+    """The mean state of charge over time across ``rows`` (times where all have a sample)."""
+    series = [np.array(r["soc"], dtype=np.float64) for r in rows if r.get("soc")]
+    if not series:
+        return np.zeros(0), np.zeros(0)
+    n = min(len(s) for s in series)
+    stacked = np.stack([s[:n] for s in series])
+    return stacked[0, :, 0], stacked[:, :, 1].mean(axis=0)
 
 
 def _heatmap(rows: list[dict[str, Any]], points: dict[str, list[Point]], path: Path) -> Path | None:

@@ -131,13 +131,3 @@ def run_safely(run: Run) -> dict[str, Any]:
         return row
     row["error"] = None
     return row
-
-
-def mean_soc(rows: list[dict[str, Any]]) -> tuple[np.ndarray[Any, Any], np.ndarray[Any, Any]]:
-    """The mean state of charge over time across ``rows`` (times where all have a sample)."""
-    series = [np.array(r["soc"], dtype=np.float64) for r in rows if r.get("soc")]
-    if not series:
-        return np.zeros(0), np.zeros(0)
-    n = min(len(s) for s in series)
-    stacked = np.stack([s[:n] for s in series])
-    return stacked[0, :, 0], stacked[:, :, 1].mean(axis=0)

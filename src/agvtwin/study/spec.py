@@ -27,12 +27,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Literal
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from agvtwin.errors import AgvtwinError, describe_validation_error
+from agvtwin.errors import AgvtwinError
 from agvtwin.sim.engine import SIM_PLANNERS
-from agvtwin.sim.scenario import ScenarioError, find_scenario
+from agvtwin.sim.scenario import ScenarioError, find_scenario, load_yaml_model
 
 PARAMETERS = ("chargers", "zone_size", "mission_rate", "wait")
 """The parameters a study may vary (besides scenario, planner, fleet size and seed)."""
@@ -112,18 +111,7 @@ class Run:
 
 def load_study(path: Path) -> Study:
     """Read and check a study file; its scenarios must exist."""
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise StudyError(f"{path}: cannot read the study ({exc.strerror})") from exc
-    except yaml.YAMLError as exc:
-        raise StudyError(f"{path}: not valid YAML ({exc})") from exc
-    if not isinstance(raw, dict):
-        raise StudyError(f"{path}: a study is a YAML mapping (name:, scenarios:, planners:, ...)")
-    try:
-        study = Study.model_validate(raw)
-    except ValidationError as exc:
-        raise StudyError(describe_validation_error(str(path), exc)) from exc
+    study = load_yaml_model(path, Study, StudyError, "study", "name:, scenarios:, planners:")
     for name in study.scenarios:
         scenario_path(name, path.parent)  # every scenario is there before anything runs
     return study

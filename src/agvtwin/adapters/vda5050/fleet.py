@@ -247,8 +247,7 @@ class Vda5050Fleet:
     def poses(self) -> list[Pose]:
         """Every AGV's pose as last reported (where it was planned to stand if never)."""
         for serial in list(self._shown):
-            self._apply(f"{self.interface}/{MAJOR}/-/{serial}/visualization",
-                        self._shown.pop(serial))  # fmt: skip
+            self._take(self.agvs[serial], "visualization", "", self._shown.pop(serial))
         out = []
         for name, a in self.agvs.items():
             if a.pose is None:
@@ -309,20 +308,25 @@ class Vda5050Fleet:
     def _apply(self, topic_name: str, payload: bytes) -> None:
         levels = topic_name.split("/")
         kind = levels[-1]
-        figures = self.figures
-        figures.messages[kind] = figures.messages.get(kind, 0) + 1
         serial = levels[-2] if len(levels) >= 5 else ""
         a = self.agvs.get(serial)
         if a is None:
-            figures.unknown += 1
+            self.figures.messages[kind] = self.figures.messages.get(kind, 0) + 1
+            self.figures.unknown += 1
             if serial not in self._unknown:
                 self._unknown.add(serial)
                 log.warning("a %s message from %r, which is not in the fleet (%s): ignored",
                             kind, serial, ", ".join(self._names))  # fmt: skip
             return
+        self._take(a, kind, levels[-3], payload)
+
+    def _take(self, a: _Agv, kind: str, manufacturer: str, payload: bytes) -> None:
+        """Decode, check and use one message from AGV ``a`` (refused: counted and logged)."""
+        figures = self.figures
+        figures.messages[kind] = figures.messages.get(kind, 0) + 1
         try:
             if kind == "state":
-                self._state(a, levels[-3], State.decode(payload))
+                self._state(a, manufacturer, State.decode(payload))
             elif kind == "connection":
                 self._connection(a, Connection.decode(payload))
             elif kind == "factsheet":
@@ -449,7 +453,7 @@ class Vda5050Fleet:
             if a.orders:
                 self.figures.reinitialised += 1
                 log.info("%s re-initialised in zone %s", a.name,
-                         self.control._zone_of(int(self.control.zone[a.index])))  # fmt: skip
+                         self._zone(int(self.control.zone[a.index])))  # fmt: skip
         a.lost, a.problem = False, None
         if a.paused:
             self._instant(a.name, "startPause")
