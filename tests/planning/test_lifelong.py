@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from agvtwin.planning.lattice import lattice_of, rotation_distances
 from agvtwin.planning.lifelong import EpibtPlanner, Goals, PibtPlanner, to_actions
 from agvtwin.planning.lorr import read_lorr
-from agvtwin.planning.lorr_replay import replay
+from agvtwin.planning.lorr_replay import LorrValidationError, replay
 from agvtwin.planning.lorr_run import run_lorr
 from tests.cli.test_floor_cli import run
 from tests.conftest import SHARED
@@ -125,9 +125,59 @@ def test_random_01_short_run_replays_and_meets_the_step_budget() -> None:
     inst = read_lorr(RANDOM_01, steps=60)
     result = run_lorr(inst, step_time=1.0)
     assert replay(inst, result).num_finished == result["numTaskFinished"] > 0
-    assert len(result["plannerTimes"]) == 60 and result["makespan"] == 60
-    assert result["numPlannerErrors"] == 0
+    assert len(result["plannerTimes"]) == 60 - result["numEntryTimeouts"]
+    assert result["makespan"] == 60 and result["numPlannerErrors"] == 0
     assert {"schedule", "tasksFinished", "actualPaths", "start"} <= result.keys()
+
+
+def test_a_late_plan_costs_a_waiting_step_per_full_second_and_is_still_carried_out(
+    tmp_path, monkeypatch
+) -> None:
+    # the start kit's rule: planning 1.5 s late costs one all-wait step, 2.5 s two, 0.3 s none
+    import agvtwin.planning.lorr_run as lorr_run
+
+    inst = read_lorr(_instance(tmp_path, ["1,3", "4", "2", "0", "3"], [0, 9]), steps=10)
+    spends = iter([0.2, 1.5, 0.3, 2.5] + [0.1] * 10)
+    now = [0.0]
+    readings = [0]
+
+    def clock() -> float:  # every second reading ends a planning call that took its spend
+        readings[0] += 1
+        if readings[0] % 2 == 0:
+            now[0] += next(spends)
+        return now[0]
+
+    planned: list[list[int]] = []
+    make = lorr_run.make_step_planner
+
+    def recording(*args, **kwargs):
+        inner = make(*args, **kwargs)
+
+        class Recorder:
+            name, deadlocks, escapes = inner.name, 0, 0
+
+            def step(self, *a, **k):
+                out = inner.step(*a, **k)
+                planned.append(out.tolist())
+                return out
+
+        return Recorder()
+
+    monkeypatch.setattr(lorr_run, "make_step_planner", recording)
+    result = run_lorr(inst, planner="paper", clock=clock)
+    assert result["timeouts"] == [1, 4, 5] and result["numEntryTimeouts"] == 3
+    assert len(result["plannerTimes"]) == len(planned) == 7
+    actions = [p.split(",") for p in result["actualPaths"]]
+    letters = "FRCW"
+    executed = [[letters[a] for a in plan] for plan in planned]
+    for k, s in enumerate([0, 2, 3, 6, 7, 8, 9]):  # each plan runs, the late ones after waiting
+        assert [path[s] for path in actions] == executed[k]
+    for s in (1, 4, 5):
+        assert [path[s] for path in actions] == ["W", "W"]
+    assert replay(inst, result, require_steps=10).num_finished == result["numTaskFinished"]
+    broken = dict(result, timeouts=[1, 4])
+    with pytest.raises(LorrValidationError, match="timeout steps"):
+        replay(inst, broken)
 
 
 def test_cli_writes_a_result_that_replays(monkeypatch, capsys, tmp_path) -> None:

@@ -2,7 +2,8 @@
 
 Per instance and planner: tasks finished (replayed and checked by the independent validator),
 throughput, its ratio to the best-known throughput, planning time per step (median, p99, max),
-steps over budget, and the escapes (epibt) or deadlocks (paper) it took.
+timeout steps (every AGV waits a step per full step time a plan runs late, as in the start
+kit), and the escapes (epibt) or deadlocks (paper) it took.
 """
 
 from __future__ import annotations
@@ -49,7 +50,8 @@ class LorrRun:
     median_ms: float
     p99_ms: float
     max_ms: float
-    over_budget: int
+    timeouts: int
+    """Timeout steps: every AGV waited for a late plan (the start kit's rule)."""
     escapes: int
     deadlocks: int
     wall_s: float
@@ -93,7 +95,7 @@ def run_instance(
         median_ms=float(np.median(times)),
         p99_ms=float(np.percentile(times, 99)),
         max_ms=float(times.max()),
-        over_budget=int(result["numPlannerErrors"]),
+        timeouts=int(result["numEntryTimeouts"]),
         escapes=int(result.get("escapes", 0)),
         deadlocks=int(result.get("deadlocks", 0)),
         wall_s=wall,

@@ -260,7 +260,8 @@ def lorr_bench(
                 )
     table = Table(
         title=f"agvtwin bench lorr ({step_time:g} s per step, {assign} assignment; busy: AGVs "
-        "that may hold a task at once; late: steps over budget, when every AGV waited)"
+        "that may hold a task at once; late: timeout steps, in which every AGV waited, one per "
+        "full step time a plan ran over)"
     )
     for col in ("instance", "planner", "AGVs (busy)", "steps", "tasks", "tasks/step", "best",
                 "ratio", "ms/step med/p99/max", "late", "escapes", "deadlocks"):  # fmt: skip
@@ -270,7 +271,7 @@ def lorr_bench(
             r.instance, r.planner, f"{r.agents} ({r.active})", str(r.steps), str(r.tasks),
             f"{r.throughput:.3f}", f"{r.best_known:.2f}", f"{100 * r.ratio:.0f} %",
             f"{r.median_ms:.0f} / {r.p99_ms:.0f} / {r.max_ms:.0f}",
-            str(r.over_budget), str(r.escapes), str(r.deadlocks),
+            str(r.timeouts), str(r.escapes), str(r.deadlocks),
         )  # fmt: skip
     console.print(table)
     if out is not None:

@@ -114,7 +114,7 @@ def lorr_command(
         f"median {1000 * np.median(times):.1f} ms, "
         f"p99 {1000 * np.percentile(times, 99):.1f} ms, max {1000 * times.max():.1f} ms",
     )
-    table.add_row("steps over budget", str(result["numPlannerErrors"]))
+    table.add_row("timeout steps (all waited)", str(result["numEntryTimeouts"]))
     table.add_row("escapes / deadlocks", f"{result['escapes']} / {result['deadlocks']}")
     if out is not None:
         table.add_row("written", str(out))

@@ -12,7 +12,9 @@ tasks, so that a reported throughput can be trusted:
 - an errand counts when its AGV stands on it at the end of a step (one errand a step), errands
   in order; a task is finished when its last errand is, at step ``s + 1`` for the moves of
   step ``s``; then tasks are revealed in file order until ``int(numTasksReveal * teamSize)``
-  revealed tasks are unfinished again.
+  revealed tasks are unfinished again;
+- ``timeouts`` (when given) lists the timeout steps, in which the start kit makes every AGV wait
+  for a late plan and updates no task: every action there must be W, and no errand counts.
 """
 
 from __future__ import annotations
@@ -106,6 +108,13 @@ def _replay(instance: LorrInstance, result: dict[str, Any], require_steps: int |
                 f"schedule entry {entry}: step outside 0..{steps - 1} or task below -1"
             )
         schedule.setdefault(s, []).append((agent, task))
+    timeouts = {int(t) for t in result.get("timeouts", [])}
+    listed = "timeouts" in result and "numEntryTimeouts" in result
+    if listed and int(result["numEntryTimeouts"]) != len(timeouts):
+        raise LorrValidationError(
+            f"numEntryTimeouts is {result['numEntryTimeouts']} but {len(timeouts)} timeout steps "
+            "are listed"
+        )
     if np.unique(instance.starts).size != n:
         raise LorrValidationError("two AGVs start in one cell")
     pos = instance.starts.copy()
@@ -117,6 +126,10 @@ def _replay(instance: LorrInstance, result: dict[str, Any], require_steps: int |
     revealed = instance.revealed_target
     finished: list[tuple[int, int, int]] = []
     for s in range(steps):
+        if s in timeouts:
+            if s in schedule or any(p[s] != "W" for p in paths):
+                raise LorrValidationError(f"step {s} is a timeout step: every AGV must wait")
+            continue
         for agent, task in schedule.get(s, []):
             _assign(instance, s, agent, task, task_of, holder, progress, done, revealed)
         new_pos = pos.copy()

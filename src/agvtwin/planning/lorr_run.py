@@ -1,11 +1,19 @@
 """The LoRR runner: simulate a lifelong instance step by step under the 2024 rules.
 
 Each step: the scheduler decides which AGV does which task (:mod:`agvtwin.planning.assign`);
-the step planner chooses every AGV's action; planning (both together) that takes longer than
-the step time makes every AGV wait that step (the competition's rule, so the throughput is
-honest); errands count when an AGV stands on them at the end of the step; finished tasks are
-replaced by newly revealed ones in file order. The result is the competition's output JSON,
-which :func:`agvtwin.planning.lorr_replay.replay` re-checks independently.
+the step planner chooses every AGV's action; errands count when an AGV stands on them at the
+end of the step; finished tasks are replaced by newly revealed ones in file order.
+
+Late plans follow the LoRR 2024 start kit (``BaseSystem::plan`` and ``simulate`` in
+``src/CompetitionSystem.cpp``): the simulator waits for the planner one step time at a time,
+and every full step time the planning (scheduler and planner together) runs past adds a
+*timeout step* in which every AGV waits and no task is updated; the late plan is then still
+carried out, and its schedule takes effect with it. A plan 1.2 s late at 1 s a step costs one
+waiting step, 2.5 s two; a plan within the step time costs nothing.
+
+The result is the competition's output JSON (with ``numEntryTimeouts`` and, ours, the
+``timeouts`` steps), which :func:`agvtwin.planning.lorr_replay.replay` re-checks
+independently.
 """
 
 from __future__ import annotations
@@ -43,14 +51,17 @@ def run_lorr(
     assign: str = "matching",
     progress: Progress | None = None,
     active: int | None = None,
+    clock: Callable[[], float] = time.perf_counter,
 ) -> dict[str, Any]:
     """Simulate ``steps`` steps (default: the instance's) and return the output JSON.
 
     ``active`` caps the AGVs that hold a task at a time (default: :data:`ACTIVE_SHARE` of the
-    zones). Besides the competition's fields the result has ``planner``, ``assign``,
-    ``active``, ``deadlocks`` (cycles of AGVs that waited on each other, which only the
-    ``paper`` planner leaves) and ``escapes`` (complete plans for stuck AGVs, which only
-    ``epibt`` makes).
+    zones). ``clock`` reads the time (a ``time.perf_counter`` stand-in, for tests of the
+    timing rule). Besides the competition's fields the result has ``timeouts`` (the timeout
+    steps, when every AGV waited for a late plan), ``planner``, ``assign``, ``active``,
+    ``deadlocks`` (cycles of AGVs that waited on each other, which only the ``paper``
+    planner leaves) and ``escapes`` (complete plans for stuck AGVs, which only ``epibt``
+    makes).
     """
     steps = instance.steps if steps is None else steps
     lattice = lattice_of(instance.graph)
@@ -65,19 +76,27 @@ def run_lorr(
     vertex = lattice.vertices(instance.starts).astype(np.int32)
     heading = np.zeros(n, dtype=np.int64)
     succ_f = lattice.nbr  # forward: the neighbour in the heading
-    actions = np.empty((steps, n), dtype=np.int8)
+    actions = np.full((steps, n), W, dtype=np.int8)
     planner_times: list[float] = []
-    errors = 0
-    for s in range(steps):
-        t0 = time.perf_counter()
+    timeouts: list[int] = []
+    s = 0
+    while s < steps:
+        t0 = clock()
+        scheduled = len(board.schedule)
         scheduler.assign(vertex, heading, s)
         deadline = t0 + HEADROOM * step_time
         act = step_planner.step(vertex, heading, board.goals(vertex), deadline)
-        spent = time.perf_counter() - t0
+        spent = clock() - t0
         planner_times.append(spent)
-        if spent > step_time:  # too late: everyone waits this step
-            act = np.full(n, W, dtype=np.int8)
-            errors += 1
+        # the kit's rule: every full step time late, every AGV waits a step (no task update)
+        late = min(int(spent // step_time), steps - s)
+        timeouts.extend(range(s, s + late))
+        s += late
+        if s >= steps:
+            del board.schedule[scheduled:]  # the plan never ran: neither did its schedule
+            break
+        for entry in board.schedule[scheduled:]:  # it takes effect with the late plan
+            entry[0] = s
         moving = act == 0
         ahead = succ_f[vertex[moving], heading[moving]]
         if (ahead < 0).any():
@@ -86,8 +105,9 @@ def run_lorr(
         heading = (heading + _TURN[act]) % 4
         actions[s] = act
         board.arrive(vertex, s)
+        s += 1
         if progress is not None:
-            progress(s + 1, board.finished_count)
+            progress(s, board.finished_count)
     a, b = np.divmod(instance.starts, instance.graph.shape[1])
     result: dict[str, Any] = {
         "actionModel": "MAPF_T",
@@ -95,7 +115,9 @@ def run_lorr(
         "teamSize": n,
         "numTaskFinished": board.finished_count,
         "makespan": steps,
-        "numPlannerErrors": errors,
+        "numPlannerErrors": 0,  # invalid action sets: none (the runner raises on one)
+        "numEntryTimeouts": len(timeouts),
+        "timeouts": timeouts,
         "start": [[int(r), int(c), "E"] for r, c in zip(a, b, strict=True)],
         "actualPaths": [",".join(_LETTERS[actions[:, i]]) for i in range(n)],
         "plannerTimes": planner_times,
