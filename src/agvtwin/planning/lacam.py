@@ -97,7 +97,7 @@ def rehash(
 
 
 @njit(cache=True)
-def _rotates(C: NDArray[np.int32], Q: NDArray[np.int32], occ: NDArray[np.int32]) -> bool:
+def rotates(C: NDArray[np.int32], Q: NDArray[np.int32], occ: NDArray[np.int32]) -> bool:
     """Whether some AGVs move from ``C`` to ``Q`` in a cycle, each into the vertex the next
     leaves (``occ``: all NIL on entry and on return)."""
     n = C.size
@@ -307,7 +307,7 @@ def search(
             True,
         ):
             continue
-        if acyclic and _rotates(C[H], ws_Q, occ_now):
+        if acyclic and rotates(C[H], ws_Q, occ_now):
             continue  # AGVs that move into each other's zones all at once: not for real AGVs
         key = _hash(ws_Q, v_count)
         known, slot = _lookup(ht_key, ht_val, key, ws_Q, C)

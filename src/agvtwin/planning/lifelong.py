@@ -39,6 +39,8 @@ from agvtwin.planning.lattice import (
     weighted_rotation_distances,
 )
 from agvtwin.planning.pibt import pibt_step, pibt_workspace, seed_kernels
+from agvtwin.planning.rescue import RESCUE_AGENTS, plan_rescue
+from agvtwin.planning.topology import open_vertices
 
 # Heading order E, S, W, N, as in LoRR; lattice.nbr uses the same order.
 F, R, C, W = range(4)
@@ -166,7 +168,14 @@ class EpibtPlanner:
     lanes (:mod:`agvtwin.planning.guidance`), which keeps streams from meeting head-on. An
     AGV with a target only chooses among operations that move it (:attr:`RESTLESS`). An AGV
     that has not got nearer its target for :attr:`STALL` steps gets an escape
-    (:mod:`agvtwin.planning.escape`): a complete plan for it and its neighbours.
+    (:mod:`agvtwin.planning.escape`): a complete plan for it and its neighbours; where none
+    is found (the knot is larger than a region) and the fleet has at most ``rescue_agents``
+    AGVs, a rescue (:mod:`agvtwin.planning.rescue`): a complete plan for the whole fleet.
+
+    With ``commit``, an escape or rescue is not carried out step by step: it is handed over
+    whole in :attr:`committed` (its AGVs wait in the step it starts), for a caller that puts
+    the plan on its vehicles' routes at once (the simulation, whose zone queues keep its
+    order however late a vehicle drives it).
     """
 
     name = "epibt"
@@ -194,6 +203,8 @@ class EpibtPlanner:
         width: int | None = None,
         sweeps: int | None = None,
         acyclic: bool = False,
+        rescue_agents: int = RESCUE_AGENTS,
+        commit: bool = False,
     ) -> None:
         self.lattice = lattice
         self.turning = model == epibt.MAPF_T
@@ -231,6 +242,13 @@ class EpibtPlanner:
         self.best = np.zeros(n_agents, dtype=np.int64)
         self.running: list[Escape] = []
         self.escapes = 0
+        self.rescues = 0
+        """Escapes that were rescues of the whole fleet (counted in :attr:`escapes` too)."""
+        self.rescue_agents = rescue_agents
+        self.commit = commit
+        self.committed: list[Escape] = []
+        """With ``commit``: the escapes started in the last step, to be put on routes whole."""
+        self.open = open_vertices(lattice.nbr)
         self.deadlocks = 0
         self._compile()
 
@@ -264,6 +282,10 @@ class EpibtPlanner:
         slot = self.tables.slots(targets)  # second: these rows must be there, whatever the pool
         to_go = self.tables.rows[slot, states if self.tables.turning else vertices]
         running, blocked, started = self._escape(vertices, targets, to_go, deadline)
+        self.committed = []
+        if self.commit:  # handed over whole: their AGVs wait now, the caller drives the plan
+            self.committed, running = running, []
+            self.running = []
         # Last step's operations, one step on, still fit together: start from them when the
         # fleet did what was planned (else, e.g. after a late step, or when an escape has just
         # closed its region, from everyone waiting, which always fits).
@@ -276,8 +298,8 @@ class EpibtPlanner:
             self.tables.rows, self.tables.turning, slot, after_slot, self.desire, self.cand,
             self.n_cand, self.moving, (targets != vertices) & self.RESTLESS,
         )  # fmt: skip
-        for escape in running:  # its AGVs follow their plan; nobody else enters its region
-            self.n_cand[escape.agents] = 0
+        for escape in running + self.committed:  # its AGVs follow their plan; nobody else
+            self.n_cand[escape.agents] = 0  # enters its region
             self.desire[escape.agents] = 0
         key = to_go.astype(np.float64) + goals.rest + self.tie
         key[targets == vertices] = np.inf  # idle AGVs decide last: they make way for the others
@@ -344,6 +366,8 @@ class EpibtPlanner:
                     acyclic=self.acyclic,
                     first=not math.isfinite(self.think),  # no clock: the same plan on any machine
                 )
+                if escape is None and not self.running and vertices.size <= self.rescue_agents:
+                    escape = self._rescue(vertices, targets, to_go, left)
                 self.still[worst] = 0  # found or not: not again before another STALL steps
                 taken = np.concatenate([e.region for e in self.running] + [np.empty(0, np.int32)])
                 if escape is not None and not np.isin(escape.region, taken).any():
@@ -353,6 +377,25 @@ class EpibtPlanner:
         regions = [e.region for e in self.running]
         blocked = np.concatenate(regions) if regions else np.empty(0, dtype=np.int32)
         return self.running, blocked.astype(np.int32), started
+
+    def _rescue(
+        self,
+        vertices: NDArray[np.int32],
+        targets: NDArray[np.int32],
+        to_go: NDArray[np.int32],
+        left: float,
+    ) -> Escape | None:
+        """A rescue of the whole fleet, the AGVs stuck longest most urgent."""
+        urgency = to_go.astype(np.float64) - self.still.astype(np.float64) * (1 << 20)
+        rescue = plan_rescue(
+            self.lattice, vertices, targets, urgency, self.seed, acyclic=self.acyclic,
+            time_limit=max(0.0, left / 2), first=not math.isfinite(self.think),
+            open_mask=self.open,
+        )  # fmt: skip
+        if rescue is not None:
+            self.rescues += 1
+            self.still[:] = 0
+        return rescue
 
 
 def _width(lattice: Lattice) -> int:

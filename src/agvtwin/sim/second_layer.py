@@ -109,7 +109,7 @@ class SecondLayer(EngineState):
             # no clock (think=inf, 3 sweeps): the same plans on any machine
             planner = EpibtPlanner(
                 self.plan_lattice, n, model="mapf", depth=PLAN_DEPTH, seed=options.seed,
-                tables=self.tables, think=math.inf, sweeps=3, acyclic=True,
+                tables=self.tables, think=math.inf, sweeps=3, acyclic=True, commit=True,
             )  # fmt: skip
             planner.STALL = STALL_STEPS
             planner.ESCAPES = ESCAPES
@@ -198,13 +198,10 @@ class SecondLayer(EngineState):
         nxt = break_cycles(self.front, nxt)
         orders: dict[int, list[object]] = {}  # what each AGV's route gets, as an order says it
         for i in np.flatnonzero(nxt != self.front).tolist():
-            u = int(nxt[i])
-            self.route[i].append(u)
-            self.pending[i] += 1
-            self.reservations.plan(i, u)
-            self.dirty[i] = True
-            orders.setdefault(i, []).append(self._zone_of(u))
+            self._enter(i, int(nxt[i]), orders)
         self.front = nxt
+        for escape in getattr(self.planner, "committed", []):
+            self._commit_plan(escape.agents, escape.configs, orders)
         arrived = (self.errand >= 0) & ~self.errand_planned & (self.front == self.errand)
         for i in np.flatnonzero(arrived).tolist():
             self.route[i].append(Dwell(float(self.charge_for[i]), -1, False, charge=True))
@@ -231,6 +228,38 @@ class SecondLayer(EngineState):
         self.metrics.plan_steps += 1
         self.metrics.plan_seconds += time.perf_counter() - t0
         self.next_plan = self.t + PLAN_PERIOD * self.size / self.params.max_speed
+
+    def _enter(self, i: int, u: int, orders: dict[int, list[object]]) -> None:
+        """Put zone ``u`` next on AGV i's route, queued behind those planned into it before."""
+        self.route[i].append(u)
+        self.pending[i] += 1
+        self.reservations.plan(i, u)
+        self.dirty[i] = True
+        orders.setdefault(i, []).append(self._zone_of(u))
+
+    def _commit_plan(
+        self,
+        agents: NDArray[np.int64],
+        configs: NDArray[np.int32],
+        orders: dict[int, list[object]],
+    ) -> None:
+        """Put a whole plan of the planner's (an escape or a rescue: ``configs[t]`` are the
+        ``agents``' zones after step t, from their planned positions now) on the routes at
+        once, step by step, so that the zone queues keep its order: an AGV enters a zone only
+        after every AGV the plan sends through it earlier, however late either drives (the
+        plan's steps are free of conflicts and cycles, so that order never deadlocks)."""
+        for t in range(1, len(configs)):
+            for k in np.flatnonzero(configs[t] != configs[t - 1]).tolist():
+                self._enter(int(agents[k]), int(configs[t, k]), orders)
+        self.front[agents] = configs[-1]
+        for i in agents.tolist():  # an idle AGV the plan moved parks where it left it
+            if self.park[i] >= 0 and self.park[i] != self.front[i]:
+                self.claimed.discard(int(self.park[i]))
+                if int(self.front[i]) not in self.claimed:
+                    self.park[i] = self.front[i]
+                    self.claimed.add(int(self.front[i]))
+                else:
+                    self.park[i] = -1
 
     def _dispatch(self) -> None:
         while self.future and self.future[0].release <= self.t:

@@ -10,20 +10,24 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agvtwin.planning.lattice import Lattice
+from agvtwin.planning.topology import dead_ends
 
 
 def parking_zones(lattice: Lattice, stations: list[int]) -> NDArray[np.bool_]:
     """Where idle AGVs may park.
 
     Only in the open: zones whose four neighbours are all free, where others can pass on
-    every side; never on a station. Floors without open zones fall back on zones with three
-    neighbours, then on any zone. (Parking in an aisle or a pocket by a station seals it: on
-    the AWS warehouse, AGVs parked by a wall blocked the way to a bay within the hour.)
+    every side, outside every dead end (:func:`agvtwin.planning.topology.dead_ends`), never on
+    a station. Floors without such zones fall back on zones with three neighbours, then on
+    any zone outside dead ends, then on any zone. (Parking in an aisle or a pocket by a
+    station seals it: on the AWS warehouse, AGVs parked by a wall blocked the way to a bay
+    within the hour.)
     """
     degree = (lattice.nbr >= 0).sum(axis=1)
+    main = dead_ends(lattice.nbr).part < 0
     ok = np.zeros(lattice.n_vertices, dtype=np.bool_)
-    for least in (4, 3, 0):
-        ok = degree >= least
+    for least, anywhere in ((4, False), (3, False), (0, False), (0, True)):
+        ok = (degree >= least) & (main | anywhere)
         ok[stations] = False
         if ok.any():
             break
