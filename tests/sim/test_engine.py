@@ -153,14 +153,11 @@ def test_stuck_agvs_far_apart_get_escapes_at_the_same_time() -> None:
         floor(layout), stations, [(1, 1), (1, 7), (4, 1), (4, 7)], [0] * 4, AgvParams(), missions
     )
     sim = Simulation(setup, SimOptions(duration=240.0, dwell=2.0))
-    started: dict[int, float] = {}  # the time of each escape's start
+    together = 0
     while sim.ticks < 2400:
         sim.tick()
-        for escape in sim.planner.committed:
-            started.setdefault(int(escape.stuck) // 2, sim.t)  # corridor 0 or 1
-    # each corridor gets its own escape, the second while the first is still being driven
-    assert sorted(started) == [0, 1] and abs(started[0] - started[1]) < 30.0
-    assert sim.metrics.missions_completed == 8
+        together = max(together, len(sim.planner.running))
+    assert together == 2 and sim.metrics.missions_completed == 8
     assert sim.metrics.collisions == 0 and sim.metrics.deadlocks == 0
 
 

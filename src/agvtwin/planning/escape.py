@@ -59,6 +59,8 @@ class Escape:
     stuck: int
     target: int
     cursor: int = field(default=1)
+    whole: bool = False
+    """A rescue of the whole fleet (:mod:`agvtwin.planning.rescue`), not a regional escape."""
 
     def done(self, vertices: NDArray[np.int32]) -> bool:
         """Whether the escape is over (the stuck AGV is on its target, or the plan is out)."""

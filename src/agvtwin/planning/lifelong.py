@@ -172,10 +172,13 @@ class EpibtPlanner:
     is found (the knot is larger than a region) and the fleet has at most ``rescue_agents``
     AGVs, a rescue (:mod:`agvtwin.planning.rescue`): a complete plan for the whole fleet.
 
-    With ``commit``, an escape or rescue is not carried out step by step: it is handed over
-    whole in :attr:`committed` (its AGVs wait in the step it starts), for a caller that puts
-    the plan on its vehicles' routes at once (the simulation, whose zone queues keep its
-    order however late a vehicle drives it).
+    With ``commit``, a rescue is not carried out step by step: it is handed over whole in
+    :attr:`committed` (its AGVs wait in the step it starts), for a caller that puts the plan
+    on its vehicles' routes at once (the simulation, whose zone queues keep its order however
+    late a vehicle drives it: step by step, one AGV that lags a step makes the plan be given
+    up). Regional escapes stay step by step: committed whole, their AGVs drive every wait and
+    detour of the plan before the step planner has them again, which cost the example
+    factory's 16 AGVs 30 % of their throughput (232 missions an hour instead of 330).
     """
 
     name = "epibt"
@@ -247,8 +250,9 @@ class EpibtPlanner:
         self.rescue_agents = rescue_agents
         self.commit = commit
         self.committed: list[Escape] = []
-        """With ``commit``: the escapes started in the last step, to be put on routes whole."""
-        self.open = open_vertices(lattice.nbr)
+        """With ``commit``: the rescue started in the last step (if any), to be put on routes
+        whole."""
+        self.open: NDArray[np.bool_] | None = None  # where rescues park AGVs (when first needed)
         self.deadlocks = 0
         self._compile()
 
@@ -283,9 +287,9 @@ class EpibtPlanner:
         to_go = self.tables.rows[slot, states if self.tables.turning else vertices]
         running, blocked, started = self._escape(vertices, targets, to_go, deadline)
         self.committed = []
-        if self.commit:  # handed over whole: their AGVs wait now, the caller drives the plan
-            self.committed, running = running, []
-            self.running = []
+        if self.commit:  # rescues are handed over whole: their AGVs wait now, the caller
+            self.committed = [e for e in running if e.whole]  # drives the plan
+            running = self.running = [e for e in running if not e.whole]
         # Last step's operations, one step on, still fit together: start from them when the
         # fleet did what was planned (else, e.g. after a late step, or when an escape has just
         # closed its region, from everyone waiting, which always fits).
@@ -387,6 +391,8 @@ class EpibtPlanner:
     ) -> Escape | None:
         """A rescue of the whole fleet, the AGVs stuck longest most urgent."""
         urgency = to_go.astype(np.float64) - self.still.astype(np.float64) * (1 << 20)
+        if self.open is None:
+            self.open = open_vertices(self.lattice.nbr)
         rescue = plan_rescue(
             self.lattice, vertices, targets, urgency, self.seed, acyclic=self.acyclic,
             time_limit=max(0.0, left / 2), first=not math.isfinite(self.think),

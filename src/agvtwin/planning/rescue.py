@@ -110,9 +110,12 @@ def plan_rescue(
         if configs is None:
             return None
         goals = configs[-1]
+    # up to where the most urgent AGV is there: that is the progress; the step planner goes on
+    there = int(np.flatnonzero(configs[:, stuck] == goals[stuck])[0])
+    configs = configs[: max(there, 1) + 1]
     agents = np.arange(n, dtype=np.int64)
     region = np.arange(lattice.n_vertices, dtype=np.int32)
-    return Escape(agents, region, configs.astype(np.int32), stuck, int(goals[stuck]))
+    return Escape(agents, region, configs.astype(np.int32), stuck, int(goals[stuck]), whole=True)
 
 
 def _push_through(
