@@ -104,8 +104,8 @@ def plan_rescue(
         max_iters=RESCUE_ITERS if first else None,
     )  # fmt: skip
     stuck = int(busy[np.argmin(urgency[busy])])
-    configs = out.configs if out.solved else None
-    if configs is None:
+    configs = out.configs
+    if not out.solved or configs is None:
         configs = _push_through(lattice, vertices, targets, urgency, stuck, acyclic, seed)
         if configs is None:
             return None

@@ -200,8 +200,9 @@ class SecondLayer(EngineState):
         for i in np.flatnonzero(nxt != self.front).tolist():
             self._enter(i, int(nxt[i]), orders)
         self.front = nxt
-        for escape in getattr(self.planner, "committed", []):
-            self._commit_plan(escape.agents, escape.configs, orders)
+        if isinstance(self.planner, EpibtPlanner):
+            for rescue in self.planner.committed:
+                self._commit_plan(rescue.agents, rescue.configs, orders)
         arrived = (self.errand >= 0) & ~self.errand_planned & (self.front == self.errand)
         for i in np.flatnonzero(arrived).tolist():
             self.route[i].append(Dwell(float(self.charge_for[i]), -1, False, charge=True))
@@ -243,11 +244,11 @@ class SecondLayer(EngineState):
         configs: NDArray[np.int32],
         orders: dict[int, list[object]],
     ) -> None:
-        """Put a whole plan of the planner's (an escape or a rescue: ``configs[t]`` are the
-        ``agents``' zones after step t, from their planned positions now) on the routes at
-        once, step by step, so that the zone queues keep its order: an AGV enters a zone only
-        after every AGV the plan sends through it earlier, however late either drives (the
-        plan's steps are free of conflicts and cycles, so that order never deadlocks)."""
+        """Put a rescue of the planner's (``configs[t]`` are the ``agents``' zones after step
+        t, from their planned positions now) on the routes at once, step by step, so that the
+        zone queues keep its order: an AGV enters a zone only after every AGV the plan sends
+        through it earlier, however late either drives (the plan's steps are free of conflicts
+        and cycles, so that order never deadlocks)."""
         for t in range(1, len(configs)):
             for k in np.flatnonzero(configs[t] != configs[t - 1]).tolist():
                 self._enter(int(agents[k]), int(configs[t, k]), orders)
