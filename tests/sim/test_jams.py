@@ -51,3 +51,17 @@ def test_two_streams_meeting_in_a_one_lane_passage_deliver_every_mission() -> No
     sim, worst = _run(layout, stations, starts, missions, duration=900.0)
     assert worst == 1
     _delivered_all(sim, missions)
+
+
+def test_a_fleet_larger_than_its_parking_places_off_the_lanes_delivers_every_mission() -> None:
+    # two loops of one-lane aisles sharing the middle one: no zone off the lanes to park in,
+    # ten AGVs on 34 zones, and stations at the corners and on the shared aisle
+    layout = ["............", ".####.#####.", ".####.#####.", "............"]
+    stations = {"nw": (0, 0), "ne": (0, 11), "sw": (3, 0), "se": (3, 11), "mid": (2, 5)}
+    trips = [(0.0, "nw", "se"), (0.0, "ne", "sw"), (0.0, "sw", "mid"), (0.0, "mid", "ne")]
+    trips += [(15.0, "se", "nw"), (15.0, "sw", "ne"), (30.0, "mid", "sw"), (30.0, "ne", "mid")]
+    missions = listed_missions(trips)
+    starts = [(0, 2), (0, 4), (0, 7), (0, 9), (3, 2), (3, 4), (3, 7), (3, 9), (1, 0), (1, 11)]
+    sim, worst = _run(layout, stations, starts, missions, duration=900.0)
+    assert worst == 1
+    _delivered_all(sim, missions)

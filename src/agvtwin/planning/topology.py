@@ -33,12 +33,18 @@ class DeadEnds:
         mouth: ``(P,)`` the vertex each dead end hangs from (outside it).
         capacity: ``(P,)`` AGVs each dead end holds at once without locking.
         parent: ``(P,)`` the dead end each one lies in (-1: the main part).
+        lane: ``(P,)`` whether the dead end is one lane from its mouth to its far end (a path:
+            AGVs inside can only go in and out in order).
+        depth: ``(V,)`` steps from each vertex to the mouth of its innermost dead end (0 in
+            the main part).
     """
 
     part: NDArray[np.int32]
     mouth: NDArray[np.int32]
     capacity: NDArray[np.int32]
     parent: NDArray[np.int32]
+    lane: NDArray[np.bool_]
+    depth: NDArray[np.int32]
 
     @property
     def count(self) -> int:
@@ -66,9 +72,10 @@ def dead_ends(nbr: NDArray[np.int32]) -> DeadEnds:
     """
     v_count = nbr.shape[0]
     part = np.full(v_count, -1, dtype=np.int32)
-    found: list[tuple[int, int, int]] = []  # (mouth, capacity, parent)
+    found: list[tuple[int, int, int, bool]] = []  # (mouth, capacity, parent, lane)
     if v_count == 0:
-        return DeadEnds(part, *(np.empty(0, np.int32) for _ in range(3)))
+        empty = np.empty(0, np.int32)
+        return DeadEnds(part, empty, empty, empty, np.empty(0, np.bool_), empty)
     blocks, _ = _blocks(nbr)
     core = np.zeros(v_count, dtype=np.bool_)
     for component in _components(nbr):
@@ -80,7 +87,18 @@ def dead_ends(nbr: NDArray[np.int32]) -> DeadEnds:
             core[_centre(nbr, component)] = True
     _hang(nbr, core, np.ones(v_count, dtype=np.bool_), -1, -1, part, found)
     mouth, capacity, parent = (np.array([f[k] for f in found], np.int32) for k in range(3))
-    return DeadEnds(part, mouth, capacity, parent)
+    lane = np.array([f[3] for f in found], dtype=np.bool_)
+    depth = np.zeros(v_count, dtype=np.int32)
+    for k, a in enumerate(mouth.tolist()):
+        inside = part == k
+        frontier, step = [a], 0
+        while frontier:
+            step += 1
+            nxt = [int(u) for v in frontier for u in nbr[v] if u >= 0 and inside[u]]
+            nxt = [u for u in nxt if not depth[u]]
+            depth[nxt] = step
+            frontier = list(set(nxt))
+    return DeadEnds(part, mouth, capacity, parent, lane, depth)
 
 
 def _hang(
@@ -90,7 +108,7 @@ def _hang(
     way_out: int,
     parent: int,
     part: NDArray[np.int32],
-    found: list[tuple[int, int, int]],
+    found: list[tuple[int, int, int, bool]],
 ) -> None:
     """Record the dead ends hanging off ``core`` within ``allowed`` (the side that leads to
     ``way_out`` is the way out, not a dead end), and recurse into those with room to pass."""
@@ -108,7 +126,7 @@ def _hang(
             k = len(found)
             part[region] = k
             capacity, tree = _capacity(nbr, region, a)
-            found.append((a, capacity, parent))
+            found.append((a, capacity, parent, tree and capacity == 1))
             if tree or region.size < 4:
                 continue
             inner = np.zeros(nbr.shape[0], dtype=np.bool_)

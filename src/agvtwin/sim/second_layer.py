@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agvtwin.errors import ParameterError
+from agvtwin.planning.admission import GO, HOLD, NEXT, admit, has_room, load
 from agvtwin.planning.lattice import UNREACHABLE, bfs_distances
 from agvtwin.planning.lifelong import (
     MOVE_WAIT,
@@ -20,6 +21,7 @@ from agvtwin.planning.lifelong import (
     Goals,
     PaperPlanner,
 )
+from agvtwin.planning.topology import dead_ends
 from agvtwin.sim.missions import Mission
 from agvtwin.sim.reservations import Reservations
 from agvtwin.sim.state import (
@@ -80,6 +82,13 @@ class SecondLayer(EngineState):
         self.can_park = parking_zones(self.lattice, list(self.stations.values()))
         self.park = np.full(n, -1, dtype=np.int64)  # each idle AGV's parking zone (-1: none)
         self.claimed: set[int] = set()
+        self.ends = dead_ends(self.lattice.nbr)
+        self.asking = np.full(n, -1, dtype=np.int32)  # the target each AGV asks to head for
+        self.since = np.zeros(n)  # since when (turns go in this order)
+        self.admitted = np.zeros(n, dtype=np.bool_)  # it may head for it (else it holds)
+        self.turn = np.full(n, GO, dtype=np.int8)  # GO, NEXT (first in line) or HOLD
+        self._to_mouth: dict[int, NDArray[np.int64]] = {}  # distances to a dead end's mouth
+        self.hold = np.full(n, -1, dtype=np.int64)  # where a held AGV waits its turn (-1: none)
         self.future: deque[Mission] = deque(sorted(setup.missions, key=lambda m: m.release))
         self.by_id = {m.id: m for m in setup.missions}
         self.next_plan = options.start
@@ -167,6 +176,14 @@ class SecondLayer(EngineState):
             self.claimed.add(spot)
 
     def _targets(self) -> Goals:
+        """What each AGV heads for now: its target, or where it waits its turn for it."""
+        goals = self._wanted()
+        held = self.hold >= 0
+        goals.target[held] = self.hold[held]
+        return goals
+
+    def _wanted(self) -> Goals:
+        """Each AGV's target: the station of its mission, its charger, its parking zone."""
         target = np.where(self.park >= 0, self.park, self.front).astype(np.int32)
         after = np.full(self.n, -1, dtype=np.int32)
         rest = np.zeros(self.n, dtype=np.int64)
@@ -186,6 +203,9 @@ class SecondLayer(EngineState):
     def _plan(self) -> None:
         t0 = time.perf_counter()
         self._parking()
+        wanted = self._wanted()
+        if self._admitting:
+            self._admit(wanted.target)
         goals = self._targets()
         heading = np.zeros(self.n, dtype=np.int64)
         actions = self.planner.step(self.front, heading, goals)
@@ -210,7 +230,7 @@ class SecondLayer(EngineState):
             self.dirty[i] = True
             orders.setdefault(i, []).append({"charge": self.errand_name[i]})
         for i, m in enumerate(self.mission):
-            if m is not None and self.front[i] == goals.target[i]:
+            if m is not None and self.front[i] == wanted.target[i]:
                 self.route[i].append(Dwell(self.options.dwell, m.id, bool(self.phase[i] == 1)))
                 self.dirty[i] = True
                 orders.setdefault(i, []).append({"mission": m.id, "dwell": self.options.dwell})
@@ -218,9 +238,9 @@ class SecondLayer(EngineState):
                 if self.phase[i] == 2:
                     self.mission[i] = None
                     self.working[i] = False
-        to_go = self.tables.rows[self.tables.slots(goals.target), self.front]
-        nearer = (goals.target != self.aim) | (to_go < self.best)
-        self.aim = goals.target.astype(np.int64)
+        to_go = self.tables.rows[self.tables.slots(wanted.target), self.front]
+        nearer = (wanted.target != self.aim) | (to_go < self.best)
+        self.aim = wanted.target.astype(np.int64)
         self.best = np.where(nearer, to_go, self.best)
         self.nearer_at = np.where(nearer, self.t, self.nearer_at)
         if self.link.crosses("order"):
@@ -229,6 +249,75 @@ class SecondLayer(EngineState):
         self.metrics.plan_steps += 1
         self.metrics.plan_seconds += time.perf_counter() - t0
         self.next_plan = self.t + PLAN_PERIOD * self.size / self.params.max_speed
+
+    @property
+    def _admitting(self) -> bool:
+        """Whether AGVs take turns for dead ends and stations (EPIBT: the paper's planner
+        stays as the paper has it)."""
+        return isinstance(self.planner, EpibtPlanner)
+
+    def _admit(self, target: NDArray[np.int32]) -> None:
+        """Let AGVs head for targets in dead ends and at stations in turn
+        (:func:`agvtwin.planning.admission.admit`); give each one that must wait a holding
+        place, a free parking zone on its way, and free it when the AGV's turn comes."""
+        asks = (self.working | (self.errand >= 0)) & ~self.absent
+        want = np.where(asks, target, -1).astype(np.int32)
+        changed = want != self.asking
+        self.since[changed] = self.t
+        self.admitted[changed] = False
+        self.asking = want
+        turn, waits_for = admit(self.ends, self.front, want, self.admitted, self.since)
+        for i in range(self.n):
+            if turn[i] == GO or turn[i] != self.turn[i] or self.hold[i] < 0:
+                if self.hold[i] >= 0:
+                    self.claimed.discard(int(self.hold[i]))
+                    self.hold[i] = -1
+                if turn[i] == NEXT:
+                    self.hold[i] = self._staging_place(i, int(self.ends.mouth[waits_for[i]]))
+                elif turn[i] == HOLD:
+                    self.hold[i] = self._holding_place(i, int(want[i]))
+                if self.hold[i] >= 0:
+                    self.claimed.add(int(self.hold[i]))
+        self.turn = turn
+        self.admitted = turn == GO
+
+    def _staging_place(self, i: int, mouth: int) -> int:
+        """Where AGV i waits first in line for the dead end at ``mouth``: the free zone
+        nearest the mouth, beside the way in but not on it (nor on a station or another dead
+        end's mouth), so that it goes in as soon as the one inside is out."""
+        to_mouth = self._to_mouth.get(mouth)
+        if to_mouth is None:
+            to_mouth = bfs_distances(self.plan_lattice.nbr, mouth).astype(np.int64)
+            self._to_mouth[mouth] = to_mouth
+        free = (self.ends.part == self.ends.part[mouth]) & ~self.blocked
+        free[self.ends.mouth] = False
+        free[list(self.stations.values())] = False
+        free[np.array(sorted(self.claimed), dtype=np.int64)] = False
+        here = bfs_distances(self.plan_lattice.nbr, int(self.front[i])).astype(np.int64)
+        score = np.where(free & (to_mouth < UNREACHABLE), to_mouth * 4 * self.n + here, UNREACHABLE)
+        spot = int(np.argmin(score))
+        return spot if score[spot] < UNREACHABLE else self._holding_place(i, mouth)
+
+    def _holding_place(self, i: int, target: int) -> int:
+        """Where AGV i waits its turn for ``target``: the free parking zone that lengthens its
+        way there least, with no other AGV parked or waiting beside it where one is left (its
+        own zone when it stands on one; where it is when none is free)."""
+        here = int(self.front[i])
+        free = self.can_park & ~self.blocked
+        taken = np.array(sorted(self.claimed), dtype=np.int64)
+        free[taken] = False
+        spaced = free.copy()
+        if taken.size:
+            beside = self.plan_lattice.nbr[taken].ravel()
+            spaced[beside[beside >= 0]] = False
+        choice = spaced if spaced.any() else free
+        if choice[here]:
+            return here
+        detour = bfs_distances(self.plan_lattice.nbr, here).astype(np.int64)
+        detour += self.tables.row(target)
+        detour = np.where(choice, detour, UNREACHABLE)
+        spot = int(np.argmin(detour))
+        return spot if detour[spot] < UNREACHABLE else here
 
     def _enter(self, i: int, u: int, orders: dict[int, list[object]]) -> None:
         """Put zone ``u`` next on AGV i's route, queued behind those planned into it before."""
@@ -268,11 +357,21 @@ class SecondLayer(EngineState):
             self.metrics.missions_released += 1
         free = np.flatnonzero(~self.working & (self.errand < 0) & ~self.reserved & ~self.absent)
         unserved: deque[Mission] = deque()  # no free AGV can reach them, or no way leads on
+        count, asking = load(self.ends, self.front, self.asking)
         while self.waiting and free.size:
             m = self.waiting.popleft()
-            row = self.tables.row(self.stations[m.origin])
+            origin = self.stations[m.origin]
+            row = self.tables.row(origin)
             k = int(np.argmin(row[self.front[free]]))  # the nearest free AGV (lowest index on ties)
             best = int(free[k])
+            if self._admitting:
+                inside = self.ends.chain(int(self.front[best]))  # it counts there already
+                count[inside] -= 1
+                room = has_room(self.ends, count, asking, origin)
+                count[inside] += 1
+                if not room:
+                    unserved.append(m)  # its station has its AGVs: sent now, one would wait
+                    continue
             on = self.tables.row(self.stations[m.destination])[self.stations[m.origin]]
             if row[self.front[best]] >= UNREACHABLE or on >= UNREACHABLE:
                 unserved.append(m)
@@ -282,6 +381,8 @@ class SecondLayer(EngineState):
             self.nearer_at[best] = self.t
             self.phase[best] = 0
             self.notices.append(Notice(self.t, best, "assigned", m.id))
+            asking[origin] = asking.get(origin, 0) + 1
+            count[self.ends.chain(origin)] += 1
             free = np.delete(free, k)
         self.waiting.extendleft(reversed(unserved))  # in release order, first in line
 

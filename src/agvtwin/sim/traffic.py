@@ -14,24 +14,65 @@ from agvtwin.planning.topology import dead_ends
 
 
 def parking_zones(lattice: Lattice, stations: list[int]) -> NDArray[np.bool_]:
-    """Where idle AGVs may park.
+    """Where idle AGVs, and AGVs waiting their turn, may stand.
 
-    Only in the open: zones whose four neighbours are all free, where others can pass on
-    every side, outside every dead end (:func:`agvtwin.planning.topology.dead_ends`), never on
-    a station. Floors without such zones fall back on zones with three neighbours, then on
-    any zone outside dead ends, then on any zone. (Parking in an aisle or a pocket by a
+    Only in the open: zones whose four neighbours are all free and that traffic passes round
+    in a step or two (:func:`passable_round`), outside every dead end
+    (:func:`agvtwin.planning.topology.dead_ends`), never on a station, nor on or beside the
+    mouth of a dead end. Floors without such zones fall back on zones with three neighbours,
+    then on any zone outside dead ends, then on any zone. (Parking in an aisle or a pocket by a
     station seals it: on the AWS warehouse, AGVs parked by a wall blocked the way to a bay
-    within the hour.)
+    within the hour, and an AGV waiting on the one zone that joins two aisles cut the floor in
+    two.)
     """
-    degree = (lattice.nbr >= 0).sum(axis=1)
-    main = dead_ends(lattice.nbr).part < 0
+    nbr = lattice.nbr
+    degree = (nbr >= 0).sum(axis=1)
+    ends = dead_ends(nbr)
+    main = ends.part < 0
+    mouths = np.zeros(lattice.n_vertices, dtype=np.bool_)
+    mouths[ends.mouth] = True
+    beside = nbr[ends.mouth].ravel()
+    mouths[beside[beside >= 0]] = True
+    round_ = passable_round(nbr)
     ok = np.zeros(lattice.n_vertices, dtype=np.bool_)
-    for least, anywhere in ((4, False), (3, False), (0, False), (0, True)):
-        ok = (degree >= least) & (main | anywhere)
+    tiers = ((4, True, False), (3, True, False), (0, False, False), (0, False, True))
+    for least, passable, anywhere in tiers:
+        ok = (degree >= least) & (main & ~mouths | anywhere) & (round_ | ~passable)
         ok[stations] = False
         if ok.any():
             break
     return ok
+
+
+def passable_round(nbr: NDArray[np.int32], detour: int = 2) -> NDArray[np.bool_]:
+    """Zones that an AGV standing in them lengthens nobody's way through by more than
+    ``detour`` steps: every two of the zone's neighbours are joined by a way of at most
+    ``2 + detour`` steps that avoids it (in an open area, round the corner of the square).
+    A zone on a passage, where the way round is long or none, is not passable round."""
+    v_count = nbr.shape[0]
+    out = np.zeros(v_count, dtype=np.bool_)
+    reach = 2 + detour
+    for v in range(v_count):
+        near = [int(u) for u in nbr[v] if u >= 0]
+        if len(near) < 2:
+            continue
+        ok = True
+        for a in near[:-1]:
+            dist = {a: 0}
+            frontier = [a]
+            for step in range(1, reach + 1):
+                nxt = []
+                for w in frontier:
+                    for u in nbr[w].tolist():
+                        if u >= 0 and u != v and u not in dist:
+                            dist[u] = step
+                            nxt.append(u)
+                frontier = nxt
+            if any(b not in dist for b in near):
+                ok = False
+                break
+        out[v] = ok
+    return out
 
 
 def break_cycles(front: NDArray[np.int32], nxt: NDArray[np.int32]) -> NDArray[np.int32]:
