@@ -110,7 +110,7 @@ def admit(
         goal = int(want[i])
         chain = ends.chain(goal)  # innermost first
         keys = {-1 - p for p in chain} | {goal}
-        full = [p for p in chain if not _fits(ends, front, inside[p], p, i, goal)]
+        full = [p for p in chain if not _fits(ends, front, want, inside[p], p, i, goal)]
         if not full and heading.get(goal, 0) < per_target and not keys & closed:
             out[i] = GO
             heading[goal] = heading.get(goal, 0) + 1
@@ -120,7 +120,7 @@ def admit(
         if full and not keys & closed:  # first in line for the outermost full dead end
             p = full[-1]
             around = chain[chain.index(p) + 1 :]
-            if all(_fits(ends, front, inside[q], q, i, goal) for q in around):
+            if all(_fits(ends, front, want, inside[q], q, i, goal) for q in around):
                 out[i] = NEXT
                 waits_for[i] = p
                 for q in around:
@@ -130,18 +130,43 @@ def admit(
 
 
 def _fits(
-    ends: DeadEnds, front: NDArray[np.int32], there: set[int], p: int, i: int, goal: int
+    ends: DeadEnds,
+    front: NDArray[np.int32],
+    want: NDArray[np.int32],
+    there: set[int],
+    p: int,
+    i: int,
+    goal: int,
 ) -> bool:
     """Whether AGV i may head for ``goal`` in dead end p, which ``there`` AGVs are in or
-    headed for. A lane (one way in and out, in order) takes it when nobody stands between
-    it and its goal, counting one still outside and on its way in as at the mouth: it then
-    never meets anyone head-on, and those deeper in wait behind it, which leaves first. Any
+    headed for. A lane (one way in and out, in order) takes it when everyone between it and
+    its goal is ahead of it going its way and on past its goal: it then meets nobody
+    head-on, and those deeper in wait behind it, which leaves first. Ahead means deeper in
+    the lane, or nearer its mouth in another lane off the same mouth (where nobody passes);
+    anyone else still outside on the way in counts as at the mouth, never as ahead. Any
     other dead end takes it while it holds fewer than its capacity."""
     if not ends.lane[p]:
         return i in there or len(there) < ends.capacity[p]
+    mouth = ends.mouth[p]
 
-    def depth(j: int) -> int:
-        return int(ends.depth[front[j]]) if ends.part[front[j]] == p else 0
+    def place(j: int) -> tuple[int, bool]:  # position along the lane, and whether in order
+        q = int(ends.part[front[j]])
+        if q == p:
+            return int(ends.depth[front[j]]), True
+        if q >= 0 and ends.lane[q] and ends.mouth[q] == mouth:
+            return -int(ends.depth[front[j]]), True
+        return 0, False
 
-    low, high = sorted((depth(i), int(ends.depth[goal])))
-    return not any(low <= depth(j) <= high for j in there if j != i)
+    def aim(j: int) -> int:  # how deep it heads (-1: out of the lane)
+        return int(ends.depth[want[j]]) if want[j] >= 0 and ends.part[want[j]] == p else -1
+
+    start, end = place(i)[0], int(ends.depth[goal])
+    for j in there:
+        d, known = place(j)
+        if j == i or not min(start, end) <= d <= max(start, end):
+            continue
+        inward = known and end > start and d > start and aim(j) > end
+        outward = known and end < start and 0 < d < start and aim(j) < end
+        if not (inward or outward):
+            return False
+    return True

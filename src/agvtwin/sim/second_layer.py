@@ -35,7 +35,17 @@ from agvtwin.sim.state import (
     Setup,
     SimOptions,
 )
-from agvtwin.sim.traffic import break_cycles, parking_zones
+from agvtwin.sim.traffic import break_cycles, parking_zones, passable_round, traffic_flow
+
+FLOW_STEPS = 10
+"""Steps further an idle AGV rather drives to park out of the busiest way (the zones the
+missions' shortest ways cross most). Only idle AGVs: one waiting its turn waits on its way
+(also sent off the busy ways, 20 AGVs on the AWS warehouse at 2.5x missions moved 100
+missions an hour instead of 132)."""
+
+STAGING_DETOUR = 3
+"""Steps further from a dead end's mouth an AGV first in line rather waits, to wait off a
+passage (where it would stand in the way of the one coming out)."""
 
 
 class SecondLayer(EngineState):
@@ -88,6 +98,14 @@ class SecondLayer(EngineState):
         self.admitted = np.zeros(n, dtype=np.bool_)  # it may head for it (else it holds)
         self.turn = np.full(n, GO, dtype=np.int8)  # GO, NEXT (first in line) or HOLD
         self._to_mouth: dict[int, NDArray[np.int64]] = {}  # distances to a dead end's mouth
+        self.aside = passable_round(self.lattice.nbr)  # where a waiting AGV blocks no passage
+        trips: dict[tuple[int, int], int] = {}
+        for m in setup.missions:
+            key = (self.stations[m.origin], self.stations[m.destination])
+            trips[key] = trips.get(key, 0) + 1
+        flow = traffic_flow(self.lattice.nbr, {b: self.tables.row(b) for _, b in trips}, trips)
+        self.in_the_way = np.rint(FLOW_STEPS * flow / max(flow.max(), 1.0)).astype(np.int64)
+        # steps a parking zone counts as further away for the traffic that crosses it
         self.hold = np.full(n, -1, dtype=np.int64)  # where a held AGV waits its turn (-1: none)
         self.future: deque[Mission] = deque(sorted(setup.missions, key=lambda m: m.release))
         self.by_id = {m.id: m for m in setup.missions}
@@ -140,8 +158,9 @@ class SecondLayer(EngineState):
     def _parking(self) -> None:
         """Send each idle AGV to the nearest free parking zone: in the open, not a station,
         and with no other AGV parked beside it, so that traffic can pass between parked AGVs
-        (an AGV left where it finished blocks the station, or seals an aisle). When every
-        such zone is taken, zones beside parked AGVs are used too."""
+        (an AGV left where it finished blocks the station, or seals an aisle); zones on the
+        missions' busy ways count as :data:`FLOW_STEPS` further. When every such zone is
+        taken, zones beside parked AGVs are used too."""
         nbr = self.plan_lattice.nbr
         for i in range(self.n):
             if self.absent[i]:
@@ -164,14 +183,11 @@ class SecondLayer(EngineState):
             if not choice.any():
                 continue
             here = int(self.front[i])
-            if choice[here]:
-                spot = here
-            else:
-                dist = bfs_distances(nbr, here).astype(np.int64)
-                dist = np.where(choice, dist, UNREACHABLE)
-                spot = int(np.argmin(dist))
-                if dist[spot] >= UNREACHABLE:
-                    continue
+            dist = bfs_distances(nbr, here).astype(np.int64) + self.in_the_way
+            dist = np.where(choice, dist, UNREACHABLE)
+            spot = int(np.argmin(dist))
+            if dist[spot] >= UNREACHABLE:
+                continue
             self.park[i] = spot
             self.claimed.add(spot)
 
@@ -294,7 +310,8 @@ class SecondLayer(EngineState):
         free[list(self.stations.values())] = False
         free[np.array(sorted(self.claimed), dtype=np.int64)] = False
         here = bfs_distances(self.plan_lattice.nbr, int(self.front[i])).astype(np.int64)
-        score = np.where(free & (to_mouth < UNREACHABLE), to_mouth * 4 * self.n + here, UNREACHABLE)
+        steps = to_mouth + np.where(self.aside, 0, STAGING_DETOUR)  # off the passages first
+        score = np.where(free & (to_mouth < UNREACHABLE), steps * 4 * self.n + here, UNREACHABLE)
         spot = int(np.argmin(score))
         return spot if score[spot] < UNREACHABLE else self._holding_place(i, mouth)
 

@@ -75,6 +75,23 @@ def passable_round(nbr: NDArray[np.int32], detour: int = 2) -> NDArray[np.bool_]
     return out
 
 
+def traffic_flow(
+    nbr: NDArray[np.int32], rows: dict[int, NDArray[np.int32]], trips: dict[tuple[int, int], int]
+) -> NDArray[np.float64]:
+    """How much of the fleet's traffic crosses each zone: every trip (origin, destination)
+    walked along a shortest way, ``rows[d]`` being the distances to destination d, each zone
+    on the way counted as often as the trip is made. Idle AGVs are best parked where this is
+    low, out of the ways the work takes."""
+    flow = np.zeros(nbr.shape[0])
+    for (a, b), count in trips.items():
+        row, v = rows[b], a
+        while 0 < row[v] < np.iinfo(np.int32).max // 2:
+            flow[v] += count
+            v = next(int(u) for u in nbr[v] if u >= 0 and row[u] == row[v] - 1)
+        flow[v] += count
+    return flow
+
+
 def break_cycles(front: NDArray[np.int32], nxt: NDArray[np.int32]) -> NDArray[np.int32]:
     """``nxt`` with every AGV that moves into a zone whose AGV does not leave it set to wait,
     and every cycle of AGVs moving into each other's zones set to wait: zone by zone
