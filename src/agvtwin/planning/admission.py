@@ -48,10 +48,10 @@ def has_room(
 ) -> bool:  # fmt: skip
     """Whether one more AGV may be sent to ``target`` (given :func:`load`) without having to
     wait its turn: fewer than ``per_target`` ask for it, and every dead end it lies in has
-    room."""
+    room (a lane: at most its capacity, one, plus one following in)."""
     if asking.get(target, 0) >= per_target:
         return False
-    # a lane takes AGVs in order of depth (see admit): one more when it is not full of them
+    # a lane takes AGVs in order of depth (see admit): one more than its capacity
     return all(count[p] < ends.capacity[p] + ends.lane[p] for p in ends.chain(target))
 
 
@@ -104,14 +104,20 @@ def admit(
             for p in ends.chain(int(want[i])):
                 inside[p].add(i)
     closed: set[int] = set()  # dead ends and targets an earlier AGV was refused: first come
-    for i in np.argsort(since, kind="stable").tolist():
+    # AGVs already in the dead end of their target go first: they stand in it, and one that
+    # waits for them to let it in must not keep them waiting in turn
+    outside = np.ones(n, dtype=np.bool_)
+    for i in np.flatnonzero(want >= 0).tolist():
+        outside[i] = not set(ends.chain(int(front[i]))) & set(ends.chain(int(want[i])))
+    for i in np.lexsort((since, outside)).tolist():
         if out[i] == GO:
             continue
         goal = int(want[i])
         chain = ends.chain(goal)  # innermost first
         keys = {-1 - p for p in chain} | {goal}
         full = [p for p in chain if not _fits(ends, front, want, inside[p], p, i, goal)]
-        if not full and heading.get(goal, 0) < per_target and not keys & closed:
+        crowded = heading.get(goal, 0) >= per_target
+        if not full and not crowded and not keys & closed:
             out[i] = GO
             heading[goal] = heading.get(goal, 0) + 1
             for p in chain:
@@ -125,7 +131,8 @@ def admit(
                 waits_for[i] = p
                 for q in around:
                     inside[q].add(i)
-        closed |= keys
+        # later AGVs wait behind it for what it waits for, not for the dead ends round that
+        closed |= {-1 - p for p in full} | ({goal} if crowded or full else set())
     return out, waits_for
 
 
@@ -139,34 +146,69 @@ def _fits(
     goal: int,
 ) -> bool:
     """Whether AGV i may head for ``goal`` in dead end p, which ``there`` AGVs are in or
-    headed for. A lane (one way in and out, in order) takes it when everyone between it and
-    its goal is ahead of it going its way and on past its goal: it then meets nobody
-    head-on, and those deeper in wait behind it, which leaves first. Ahead means deeper in
-    the lane, or nearer its mouth in another lane off the same mouth (where nobody passes);
-    anyone else still outside on the way in counts as at the mouth, never as ahead. Any
-    other dead end takes it while it holds fewer than its capacity."""
+    headed for. A lane (one way in and out, in order) takes it when no AGV's stretch (from
+    where it is to where it heads in the lane) overlaps its own but one ahead of it, going its
+    way, that goes on past its goal; and none behind it that would have to pass it. It then
+    meets nobody head-on. Order is known inside the lane, and in another lane off the same
+    mouth that both are in (where nobody passes); an AGV elsewhere outside counts as at the
+    mouth, in no known order. Any other dead end takes it while it holds fewer AGVs than its
+    capacity."""
     if not ends.lane[p]:
         return i in there or len(there) < ends.capacity[p]
-    mouth = ends.mouth[p]
+    lane_of_i = _lane_off(ends, int(front[i]), int(ends.mouth[p]))
 
     def place(j: int) -> tuple[int, bool]:  # position along the lane, and whether in order
-        q = int(ends.part[front[j]])
-        if q == p:
-            return int(ends.depth[front[j]]), True
-        if q >= 0 and ends.lane[q] and ends.mouth[q] == mouth:
-            return -int(ends.depth[front[j]]), True
+        v = int(front[j])
+        if ends.part[v] == p:
+            return int(ends.depth[v]), True
+        if lane_of_i >= 0 and ends.part[v] == lane_of_i:
+            return -int(ends.depth[v]), True
         return 0, False
 
-    def aim(j: int) -> int:  # how deep it heads (-1: out of the lane)
-        return int(ends.depth[want[j]]) if want[j] >= 0 and ends.part[want[j]] == p else -1
+    def aim(j: int) -> int:  # how deep it heads (0: out of the lane)
+        return int(ends.depth[want[j]]) if want[j] >= 0 and ends.part[want[j]] == p else 0
 
     start, end = place(i)[0], int(ends.depth[goal])
+    way = 1 if end > start else -1
     for j in there:
-        d, known = place(j)
-        if j == i or not min(start, end) <= d <= max(start, end):
+        if j == i:
             continue
-        inward = known and end > start and d > start and aim(j) > end
-        outward = known and end < start and 0 < d < start and aim(j) < end
-        if not (inward or outward):
-            return False
+        d, known = place(j)
+        a = aim(j)
+        if max(min(start, end), min(d, a), 1) > min(max(start, end), max(d, a)):
+            continue  # their stretches do not meet inside the lane
+        if not known or (a - d) * way <= 0:
+            return False  # in no known order, standing in the way or coming towards it
+        ahead = (d - start) * way > 0
+        if ahead != ((a - end) * way > 0):
+            return False  # ahead but stops before its goal, or behind and must pass it
     return True
+
+
+def _lane_off(ends: DeadEnds, v: int, mouth: int) -> int:
+    """The lane off ``mouth`` that vertex v lies in (-1: none)."""
+    q = int(ends.part[v])
+    return q if q >= 0 and ends.lane[q] and ends.mouth[q] == mouth else -1
+
+
+def stay_put(
+    ends: DeadEnds,
+    front: NDArray[np.int32],
+    want: NDArray[np.int32],
+    going: NDArray[np.bool_],
+    i: int,
+) -> bool:
+    """Whether AGV i, in a lane and refused a target there, should wait where it stands
+    rather than leave the lane: when an AGV between it and the mouth is ``going`` in (that
+    one stops short of it, as its turn was given; leaving, i would meet it head-on)."""
+    p = int(ends.part[front[i]])
+    if p < 0 or not ends.lane[p]:
+        return False
+    here = int(ends.depth[front[i]])
+    for j in range(front.size):
+        if j == i or not going[j] or want[j] < 0 or ends.part[want[j]] != p:
+            continue
+        d = int(ends.depth[front[j]]) if ends.part[front[j]] == p else 0
+        if d < here and int(ends.depth[want[j]]) > d:
+            return True
+    return False

@@ -59,10 +59,12 @@ class Closures(EngineState):
         self.tables = DistanceTables(self.plan_lattice)
         self.planner = self._make_planner()
         self.metrics.map_changes += 1
-        for i in np.flatnonzero(self.park >= 0).tolist():
-            if closed[self.park[i]]:
-                self.claimed.discard(int(self.park[i]))
-                self.park[i] = -1
+        for spots in (self.park, self.hold):  # parking and holding places closed: new ones
+            for i in np.flatnonzero(spots >= 0).tolist():
+                if closed[spots[i]]:
+                    self.claimed.discard(int(spots[i]))
+                    spots[i] = -1
+        self._to_mouth.clear()  # distances on the floor as it was
         hit = [i for i in range(self.n) if self._cut(i, newly)]
         hit = list(dict.fromkeys(hit + self._cascade(hit)))
         self.metrics.replans += len(hit)

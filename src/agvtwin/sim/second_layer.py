@@ -1,5 +1,6 @@
 """The second control layer in the engine: missions to AGVs, the lifelong planner's steps
-onto routes and zone queues, parking, charging errands, the way each AGV is shown to take.
+onto routes and zone queues, turns for dead ends and stations, parking, charging errands, the
+way each AGV is shown to take.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agvtwin.errors import ParameterError
-from agvtwin.planning.admission import GO, HOLD, NEXT, admit, has_room, load
+from agvtwin.planning.admission import GO, NEXT, admit, has_room, load, stay_put
 from agvtwin.planning.lattice import UNREACHABLE, bfs_distances
 from agvtwin.planning.lifelong import (
     MOVE_WAIT,
@@ -99,6 +100,10 @@ class SecondLayer(EngineState):
         self.turn = np.full(n, GO, dtype=np.int8)  # GO, NEXT (first in line) or HOLD
         self._to_mouth: dict[int, NDArray[np.int64]] = {}  # distances to a dead end's mouth
         self.aside = passable_round(self.lattice.nbr)  # where a waiting AGV blocks no passage
+        self.in_the_open = self.ends.part < 0  # outside dead ends, off their mouths, no station
+        self.in_the_open[self.ends.mouth] = False
+        self.in_the_open[list(self.stations.values())] = False
+        self.waits_for = np.full(n, -1, dtype=np.int32)  # the dead end a NEXT AGV waits for
         trips: dict[tuple[int, int], int] = {}
         for m in setup.missions:
             key = (self.stations[m.origin], self.stations[m.destination])
@@ -283,18 +288,23 @@ class SecondLayer(EngineState):
         self.admitted[changed] = False
         self.asking = want
         turn, waits_for = admit(self.ends, self.front, want, self.admitted, self.since)
+        moved = changed | (turn != self.turn) | (waits_for != self.waits_for)
         for i in range(self.n):
-            if turn[i] == GO or turn[i] != self.turn[i] or self.hold[i] < 0:
-                if self.hold[i] >= 0:
-                    self.claimed.discard(int(self.hold[i]))
-                    self.hold[i] = -1
-                if turn[i] == NEXT:
-                    self.hold[i] = self._staging_place(i, int(self.ends.mouth[waits_for[i]]))
-                elif turn[i] == HOLD:
-                    self.hold[i] = self._holding_place(i, int(want[i]))
-                if self.hold[i] >= 0:
-                    self.claimed.add(int(self.hold[i]))
-        self.turn = turn
+            if turn[i] != GO and not moved[i] and self.hold[i] >= 0:
+                continue  # waits on where it waited
+            if self.hold[i] >= 0:
+                self.claimed.discard(int(self.hold[i]))
+                self.hold[i] = -1
+            if turn[i] == GO:
+                continue
+            if turn[i] == NEXT:
+                self.hold[i] = self._staging_place(i, int(self.ends.mouth[waits_for[i]]))
+            elif stay_put(self.ends, self.front, want, turn == GO, i):
+                self.hold[i] = self.front[i]  # in a lane, with one coming in towards it
+            else:
+                self.hold[i] = self._holding_place(i, int(want[i]))
+            self.claimed.add(int(self.hold[i]))
+        self.turn, self.waits_for = turn, waits_for
         self.admitted = turn == GO
 
     def _staging_place(self, i: int, mouth: int) -> int:
@@ -311,30 +321,38 @@ class SecondLayer(EngineState):
         free[np.array(sorted(self.claimed), dtype=np.int64)] = False
         here = bfs_distances(self.plan_lattice.nbr, int(self.front[i])).astype(np.int64)
         steps = to_mouth + np.where(self.aside, 0, STAGING_DETOUR)  # off the passages first
-        score = np.where(free & (to_mouth < UNREACHABLE), steps * 4 * self.n + here, UNREACHABLE)
-        spot = int(np.argmin(score))
-        return spot if score[spot] < UNREACHABLE else self._holding_place(i, mouth)
+        ok = free & (to_mouth < UNREACHABLE) & (here < UNREACHABLE)
+        if not ok.any():
+            return self._holding_place(i, mouth)
+        order = np.lexsort((here, np.where(ok, steps, UNREACHABLE)))  # nearest the mouth first
+        return int(order[0])
 
     def _holding_place(self, i: int, target: int) -> int:
         """Where AGV i waits its turn for ``target``: the free parking zone that lengthens its
         way there least, with no other AGV parked or waiting beside it where one is left (its
-        own zone when it stands on one; where it is when none is free)."""
+        own zone when it stands on one). When every parking zone is taken, any free zone
+        outside dead ends and off their mouths; where it is only when there is none."""
         here = int(self.front[i])
-        free = self.can_park & ~self.blocked
         taken = np.array(sorted(self.claimed), dtype=np.int64)
+        free = self.can_park & ~self.blocked
         free[taken] = False
         spaced = free.copy()
         if taken.size:
             beside = self.plan_lattice.nbr[taken].ravel()
             spaced[beside[beside >= 0]] = False
-        choice = spaced if spaced.any() else free
-        if choice[here]:
-            return here
         detour = bfs_distances(self.plan_lattice.nbr, here).astype(np.int64)
         detour += self.tables.row(target)
-        detour = np.where(choice, detour, UNREACHABLE)
-        spot = int(np.argmin(detour))
-        return spot if detour[spot] < UNREACHABLE else here
+        anywhere = self.in_the_open & ~self.blocked
+        anywhere[taken] = False
+        anywhere[self.front[np.arange(self.n) != i]] = False
+        for choice in (spaced, free, anywhere):
+            if choice[here]:
+                return here
+            cost = np.where(choice, detour, UNREACHABLE)
+            spot = int(np.argmin(cost))
+            if cost[spot] < UNREACHABLE:
+                return spot
+        return here
 
     def _enter(self, i: int, u: int, orders: dict[int, list[object]]) -> None:
         """Put zone ``u`` next on AGV i's route, queued behind those planned into it before."""
@@ -374,7 +392,10 @@ class SecondLayer(EngineState):
             self.metrics.missions_released += 1
         free = np.flatnonzero(~self.working & (self.errand < 0) & ~self.reserved & ~self.absent)
         unserved: deque[Mission] = deque()  # no free AGV can reach them, or no way leads on
-        count, asking = load(self.ends, self.front, self.asking)
+        count: NDArray[np.int64] = np.zeros(self.ends.count, dtype=np.int64)
+        asking: dict[int, int] = {}
+        if self.waiting and free.size and self._admitting:
+            count, asking = load(self.ends, self.front, self.asking)
         while self.waiting and free.size:
             m = self.waiting.popleft()
             origin = self.stations[m.origin]
@@ -400,6 +421,7 @@ class SecondLayer(EngineState):
             self.notices.append(Notice(self.t, best, "assigned", m.id))
             asking[origin] = asking.get(origin, 0) + 1
             count[self.ends.chain(origin)] += 1
+            self.asking[best], self.since[best], self.admitted[best] = origin, self.t, False
             free = np.delete(free, k)
         self.waiting.extendleft(reversed(unserved))  # in release order, first in line
 

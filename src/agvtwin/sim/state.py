@@ -241,6 +241,8 @@ class EngineState:
     can_park: NDArray[np.bool_]
     park: NDArray[np.int64]
     claimed: set[int]
+    hold: NDArray[np.int64]
+    _to_mouth: dict[int, NDArray[np.int64]]
     future: deque[Mission]
     by_id: dict[int, Mission]
     next_plan: float
