@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from agvtwin.planning.admission import GO, HOLD, NEXT, admit, has_room, load
+from agvtwin.planning.admission import GO, HOLD, NEXT, admit, has_room, load, stay_put
 from agvtwin.planning.lattice import lattice_of
 from agvtwin.planning.topology import dead_ends
 from tests.planning.conftest import floor
@@ -91,3 +91,33 @@ def test_a_dispatcher_sees_no_room_at_a_lane_full_of_agvs() -> None:
     count, asking = load(ends, front, np.array([deep, deep], dtype=np.int32))
     assert not has_room(ends, count, asking, deep)
     assert has_room(ends, count, asking, v(0, 4))
+
+
+def test_two_agvs_whose_ways_in_a_lane_cross_head_on_never_both_go() -> None:
+    _, ends, v = _setup(AISLE)
+    # AGV 0, one zone in, heads to the third; AGV 1, four in, heads back to the second
+    front = [v(2, 3), v(5, 3)]
+    turn, _ = _admit(ends, front, [v(4, 3), v(3, 3)], admitted=[1, 0])
+    assert turn[0] == GO and turn[1] != GO
+    # the same with AGV 0 still outside on its way in
+    turn, _ = _admit(ends, [v(0, 0), v(5, 3)], [v(4, 3), v(3, 3)], admitted=[1, 0])
+    assert turn[1] != GO
+
+
+def test_an_agv_in_a_dead_end_gets_its_turn_before_one_outside_waiting_for_it_to_leave() -> None:
+    _, ends, v = _setup(AISLE)
+    deep = v(6, 3)
+    # AGV 0 asked first for the far end; AGV 1 stands in the lane and wants the far end too:
+    # 1 goes on in (0 cannot until 1 is out, and 1 must not wait for 0's turn)
+    front = [v(0, 0), v(3, 3)]
+    turn, _ = _admit(ends, front, [deep, deep], since=[0.0, 5.0])
+    assert turn.tolist() == [NEXT, GO]
+
+
+def test_an_agv_refused_in_a_lane_stays_put_only_for_one_coming_in_towards_it() -> None:
+    _, ends, v = _setup(AISLE)
+    front = np.array([v(5, 3), v(2, 3)], dtype=np.int32)
+    want = np.array([v(6, 3), v(4, 3)], dtype=np.int32)
+    assert stay_put(ends, front, want, np.array([False, True]), 0)
+    assert not stay_put(ends, front, want, np.array([False, False]), 0)  # 1 only waits
+    assert not stay_put(ends, front, want, np.array([False, True]), 1)

@@ -297,10 +297,10 @@ class SecondLayer(EngineState):
                 self.hold[i] = -1
             if turn[i] == GO:
                 continue
-            if turn[i] == NEXT:
-                self.hold[i] = self._staging_place(i, int(self.ends.mouth[waits_for[i]]))
-            elif stay_put(self.ends, self.front, want, turn == GO, i):
+            if stay_put(self.ends, self.front, want, turn == GO, i):
                 self.hold[i] = self.front[i]  # in a lane, with one coming in towards it
+            elif turn[i] == NEXT:
+                self.hold[i] = self._staging_place(i, int(self.ends.mouth[waits_for[i]]))
             else:
                 self.hold[i] = self._holding_place(i, int(want[i]))
             self.claimed.add(int(self.hold[i]))
