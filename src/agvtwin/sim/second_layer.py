@@ -44,6 +44,11 @@ missions' shortest ways cross most). Only idle AGVs: one waiting its turn waits 
 (also sent off the busy ways, 20 AGVs on the AWS warehouse at 2.5x missions moved 100
 missions an hour instead of 132)."""
 
+DISPATCH_SLACK = 10
+"""Zones further than the nearest free AGV that another may stand and still take a mission,
+when it has been idle longer: with idle AGVs parked off the busy ways, the nearest was always
+one of those just done, and one parked further off never got work again."""
+
 STAGING_DETOUR = 3
 """Steps further from a dead end's mouth an AGV first in line rather waits, to wait off a
 passage (where it would stand in the way of the one coming out)."""
@@ -198,10 +203,14 @@ class SecondLayer(EngineState):
 
     def _targets(self) -> Goals:
         """What each AGV heads for now: its target, or where it waits its turn for it."""
-        goals = self._wanted()
+        return self._held(self._wanted())
+
+    def _held(self, wanted: Goals) -> Goals:
+        """``wanted`` with each AGV that waits its turn sent to where it waits."""
         held = self.hold >= 0
-        goals.target[held] = self.hold[held]
-        return goals
+        return Goals(
+            np.where(held, self.hold, wanted.target).astype(np.int32), wanted.after, wanted.rest
+        )
 
     def _wanted(self) -> Goals:
         """Each AGV's target: the station of its mission, its charger, its parking zone."""
@@ -227,7 +236,7 @@ class SecondLayer(EngineState):
         wanted = self._wanted()
         if self._admitting:
             self._admit(wanted.target)
-        goals = self._targets()
+        goals = self._held(wanted)
         heading = np.zeros(self.n, dtype=np.int64)
         actions = self.planner.step(self.front, heading, goals)
         nxt = self.front.copy()
@@ -401,6 +410,9 @@ class SecondLayer(EngineState):
             origin = self.stations[m.origin]
             row = self.tables.row(origin)
             k = int(np.argmin(row[self.front[free]]))  # the nearest free AGV (lowest index on ties)
+            if self._admitting:  # of those nearly as near, the one idle longest
+                near = row[self.front[free]] <= row[self.front[free[k]]] + DISPATCH_SLACK
+                k = int(np.flatnonzero(near)[np.argmin(self.since[free[near]])])
             best = int(free[k])
             if self._admitting:
                 inside = self.ends.chain(int(self.front[best]))  # it counts there already

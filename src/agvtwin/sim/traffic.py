@@ -19,8 +19,9 @@ def parking_zones(lattice: Lattice, stations: list[int]) -> NDArray[np.bool_]:
     Only in the open: zones whose four neighbours are all free and that traffic passes round
     in a step or two (:func:`passable_round`), outside every dead end
     (:func:`agvtwin.planning.topology.dead_ends`), never on a station, nor on or beside the
-    mouth of a dead end. Floors without such zones fall back on zones with three neighbours,
-    then on any zone outside dead ends, then on any zone. (Parking in an aisle or a pocket by a
+    mouth of a dead end. Floors without such zones fall back on the same with three
+    neighbours, then on any zone outside dead ends and off their mouths (passable round or
+    not), then on any zone but a station. (Parking in an aisle or a pocket by a
     station seals it: on the AWS warehouse, AGVs parked by a wall blocked the way to a bay
     within the hour, and an AGV waiting on the one zone that joins two aisles cut the floor in
     two.)
