@@ -191,6 +191,8 @@ def test_a_lost_agv_is_planned_round_its_mission_goes_to_another_and_it_comes_ba
     mission = carrying[lost]
     done_before = len(floor.delivered(lost))
     v = floor.vehicles[lost]
+    index = floor.fleet.agvs[lost].index
+    planned = floor.fleet.control.phase[index] > 0  # its pick is on its route already
     floor.off.add(lost)  # its process is killed: its last will says so
     broken = Connection(**floor.headers[lost].next("connection"),
                         connection_state="CONNECTIONBROKEN")  # fmt: skip
@@ -200,8 +202,8 @@ def test_a_lost_agv_is_planned_round_its_mission_goes_to_another_and_it_comes_ba
                for e in floor.events)  # fmt: skip
     others = floor.delivered()
     assert len(others) >= 4 and len(floor.delivered(lost)) == done_before
-    if not any(s.action == "pick" for s in floor.fleet.control.base[floor.fleet.agvs[lost].index]):
-        assert mission in others  # not picked up yet: another AGV took it
+    if not planned:
+        assert mission in others  # not picked up, nor planned to be: another AGV took it
     assert floor.closest >= 2 * floor.fleet.control.params.footprint_radius
     # it comes back where it stopped, a fresh process that knows no order
     fresh = Vehicle(v.serial, v.x, v.y, v.theta, v.map_id, v.params, v.charge, v.chargers)

@@ -44,7 +44,7 @@ missions' shortest ways cross most). Only idle AGVs: one waiting its turn waits 
 (also sent off the busy ways, 20 AGVs on the AWS warehouse at 2.5x missions moved 100
 missions an hour instead of 132)."""
 
-DISPATCH_SLACK = 10
+DISPATCH_SLACK = 4
 """Zones further than the nearest free AGV that another may stand and still take a mission,
 when it has been idle longer: with idle AGVs parked off the busy ways, the nearest was always
 one of those just done, and one parked further off never got work again."""
