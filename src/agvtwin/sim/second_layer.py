@@ -95,7 +95,6 @@ class SecondLayer(EngineState):
         self.working = np.zeros(n, dtype=np.bool_)  # holds a mission (at the planned level)
         self.phase = np.zeros(n, dtype=np.int64)  # 0: to the origin, 1: to the destination
         self.waiting: deque[Mission] = deque()
-        self.can_park = parking_zones(self.lattice, list(self.stations.values()))
         self.park = np.full(n, -1, dtype=np.int64)  # each idle AGV's parking zone (-1: none)
         self.claimed: set[int] = set()
         self.ends = dead_ends(self.lattice.nbr)
@@ -105,6 +104,9 @@ class SecondLayer(EngineState):
         self.turn = np.full(n, GO, dtype=np.int8)  # GO, NEXT (first in line) or HOLD
         self._to_mouth: dict[int, NDArray[np.int64]] = {}  # distances to a dead end's mouth
         self.aside = passable_round(self.lattice.nbr)  # where a waiting AGV blocks no passage
+        self.can_park = parking_zones(
+            self.lattice, list(self.stations.values()), self.ends, self.aside
+        )
         self.in_the_open = self.ends.part < 0  # outside dead ends, off their mouths, no station
         self.in_the_open[self.ends.mouth] = False
         self.in_the_open[list(self.stations.values())] = False

@@ -9,11 +9,16 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from agvtwin.planning.lattice import Lattice
-from agvtwin.planning.topology import dead_ends
+from agvtwin.planning.lattice import UNREACHABLE, Lattice
+from agvtwin.planning.topology import DeadEnds, dead_ends
 
 
-def parking_zones(lattice: Lattice, stations: list[int]) -> NDArray[np.bool_]:
+def parking_zones(
+    lattice: Lattice,
+    stations: list[int],
+    ends: DeadEnds | None = None,
+    aside: NDArray[np.bool_] | None = None,
+) -> NDArray[np.bool_]:
     """Where idle AGVs, and AGVs waiting their turn, may stand.
 
     Only in the open: zones whose four neighbours are all free and that traffic passes round
@@ -25,16 +30,19 @@ def parking_zones(lattice: Lattice, stations: list[int]) -> NDArray[np.bool_]:
     station seals it: on the AWS warehouse, AGVs parked by a wall blocked the way to a bay
     within the hour, and an AGV waiting on the one zone that joins two aisles cut the floor in
     two.)
+
+    ``ends`` and ``aside`` (:func:`passable_round`) are computed when not given (a caller that
+    has them saves the work: both walk the whole graph).
     """
     nbr = lattice.nbr
     degree = (nbr >= 0).sum(axis=1)
-    ends = dead_ends(nbr)
+    ends = dead_ends(nbr) if ends is None else ends
     main = ends.part < 0
     mouths = np.zeros(lattice.n_vertices, dtype=np.bool_)
     mouths[ends.mouth] = True
     beside = nbr[ends.mouth].ravel()
     mouths[beside[beside >= 0]] = True
-    round_ = passable_round(nbr)
+    round_ = passable_round(nbr) if aside is None else aside
     ok = np.zeros(lattice.n_vertices, dtype=np.bool_)
     tiers = ((4, True, False), (3, True, False), (0, False, False), (0, False, True))
     for least, passable, anywhere in tiers:
@@ -86,7 +94,7 @@ def traffic_flow(
     flow = np.zeros(nbr.shape[0])
     for (a, b), count in trips.items():
         row, v = rows[b], a
-        while 0 < row[v] < np.iinfo(np.int32).max // 2:
+        while 0 < row[v] < UNREACHABLE:
             flow[v] += count
             v = next(int(u) for u in nbr[v] if u >= 0 and row[u] == row[v] - 1)
         flow[v] += count
