@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from agvtwin.planning import epibt
-from agvtwin.planning.escape import plan_escape
+from agvtwin.planning.escape import SETBACKS, plan_escape
 from agvtwin.planning.guidance import STEP, lane_costs
 from agvtwin.planning.lattice import (
     bfs_distances,
@@ -304,6 +304,20 @@ def test_an_escape_repeats_a_step_that_was_not_carried_out() -> None:
     moving = out.cursor
     again = out.actions(lat.nbr, vertices, headings)  # the same positions as before
     assert out.cursor == moving and (again == act).all()
+
+
+def test_an_escape_whose_group_stays_held_up_is_given_up() -> None:
+    lat = lattice_of(floor(["#.#####", "......."]))
+    at = lambda a, b: int(lat.vertex_of_zone[a * 7 + b])  # noqa: E731
+    vertices = np.array([at(1, 2), at(1, 3)], dtype=np.int32)
+    out = plan_escape(lat, vertices, 0, at(1, 6))
+    assert out is not None
+    # 4-neighbour model: every call moves someone; nobody ever does (held up outside it)
+    for _ in range(SETBACKS + 1):
+        assert not out.done(vertices)
+        out.actions(lat.nbr, vertices, np.zeros(2, dtype=np.int64), turning=False)
+    out.actions(lat.nbr, vertices, np.zeros(2, dtype=np.int64), turning=False)
+    assert out.done(vertices)  # its region opens again, and a rescue may start
 
 
 def test_an_idle_agv_makes_way_for_a_busy_one() -> None:

@@ -8,10 +8,11 @@ import pytest
 from agvtwin.errors import ParameterError
 from agvtwin.maneuver.machine import Kind
 from agvtwin.physical import AgvParams, contacts
+from agvtwin.planning.lattice import lattice_of
 from agvtwin.sim.engine import Setup, SimOptions, Simulation
 from agvtwin.sim.missions import listed_missions, matrix_missions
 from agvtwin.sim.report import report
-from agvtwin.sim.traffic import break_cycles
+from agvtwin.sim.traffic import break_cycles, parking_zones
 from tests.planning.conftest import floor
 
 
@@ -140,6 +141,17 @@ def test_a_cycle_of_agvs_moving_into_each_others_zones_waits() -> None:
     assert out.tolist() == [0, 1, 2, 7, 8]
     # an AGV moving into the zone of one that stays must wait, and so must its follower
     assert break_cycles(front, np.array([1, 1, 1, 3, 7])).tolist() == [0, 1, 2, 3, 7]
+
+
+def test_parking_zones_are_the_open_zones_traffic_passes_round_as_a_mask() -> None:
+    # a 5 x 5 hall with a one-lane aisle off its west side: only the hall's inner zones
+    # have four free neighbours and a way round them
+    lat = lattice_of(floor(["..........", "#####.....", "#####.....", "#####.....",
+                            "#####....."]))  # fmt: skip
+    ok = parking_zones(lat, stations=[])
+    assert ok.dtype == np.bool_  # a mask: ~ok is "not a parking zone"
+    at = lambda a, b: int(lat.vertex_of_zone[a * 10 + b])  # noqa: E731
+    assert {at(a, b) for a in (1, 2, 3) for b in (6, 7, 8)} == set(np.flatnonzero(ok).tolist())
 
 
 def test_stuck_agvs_far_apart_get_escapes_at_the_same_time() -> None:

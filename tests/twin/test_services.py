@@ -192,6 +192,19 @@ def test_an_agv_standing_with_its_way_released_is_stuck_but_not_one_waiting_for_
     assert queued.snapshot.agvs["a"].fault is None
 
 
+def test_an_agv_that_waited_its_turn_is_not_stuck_the_moment_its_way_opens() -> None:
+    detector = FaultDetector(stuck_after=60.0)
+    path = ((1, 1), (1, 2))
+    twin = _twin(0.0, _agv("a", 900.0, mission=1, path=path, released=0))
+    for t, released in ((0.0, 0), (50.0, 0), (99.0, 0), (100.0, 1), (120.0, 1), (161.0, 1)):
+        agv = replace(twin.snapshot.agvs["a"], seen=t, released=released)
+        twin.snapshot = replace(twin.snapshot, t=t, agvs=MappingProxyType({"a": agv}))
+        detector.step(twin)
+        if t <= 120.0:  # 120 s standing, only 21 of them with its way open
+            assert twin.snapshot.agvs["a"].fault is None, t
+    assert twin.snapshot.agvs["a"].fault is not None  # 62 s with its way open: stuck
+
+
 def test_deviation_is_the_distance_outside_the_zones_of_its_way() -> None:
     on_way = _agv("a", 900.0, path=((1, 1), (1, 2)))
     assert deviation(on_way, GRAPH) == 0.0

@@ -39,6 +39,11 @@ MAX_GROUP = 8
 """At most this many AGVs in an escape: more around one stuck AGV is congestion, not a
 corridor or a dead end, and freezing their region costs the fleet more than it gains
 (RANDOM-03, 400 AGVs: 4 escapes of crowded regions took throughput from 2.1 to 1.4)."""
+SETBACKS = 8
+"""Steps of its plan a group may fail to carry out before the escape is given up. A group can
+be held up by something outside the plan (in the simulation, an AGV whose vehicle lags too
+far behind its planned position waits); retried for ever, its escape would keep its region
+closed to the rest of the fleet, and while any escape runs no rescue starts."""
 F, R, C, W = range(4)
 
 
@@ -61,6 +66,8 @@ class Escape:
     cursor: int = field(default=1)
     whole: bool = False
     """A rescue of the whole fleet (:mod:`agvtwin.planning.rescue`), not a regional escape."""
+    setbacks: int = 0
+    """Steps the group did not carry out (see :data:`SETBACKS`)."""
 
     def done(self, vertices: NDArray[np.int32]) -> bool:
         """Whether the escape is over (the stuck AGV is on its target, or the plan is out)."""
@@ -80,9 +87,14 @@ class Escape:
         here = vertices[self.agents]
         if not np.array_equal(here, self.configs[self.cursor - 1]):
             # the last step was not carried out (a late step: everyone waited): go back one
-            if self.cursor >= 2 and np.array_equal(here, self.configs[self.cursor - 2]):
+            self.setbacks += 1
+            if (
+                self.cursor >= 2
+                and np.array_equal(here, self.configs[self.cursor - 2])
+                and self.setbacks <= SETBACKS
+            ):
                 self.cursor -= 1
-            else:  # off the plan: give it up, the step planner takes over again
+            else:  # off the plan, or held up: give it up, the step planner takes over again
                 self.cursor = len(self.configs)
                 return np.full(self.agents.size, W if turning else 4, dtype=np.int8)
         nxt = self.configs[self.cursor]

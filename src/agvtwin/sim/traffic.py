@@ -46,7 +46,7 @@ def parking_zones(
     ok = np.zeros(lattice.n_vertices, dtype=np.bool_)
     tiers = ((4, True, False), (3, True, False), (0, False, False), (0, False, True))
     for least, passable, anywhere in tiers:
-        ok = (degree >= least) & (main & ~mouths | anywhere) & (round_ | ~passable)
+        ok = (degree >= least) & (main & ~mouths | anywhere) & (round_ | (not passable))
         ok[stations] = False
         if ok.any():
             break

@@ -378,10 +378,13 @@ class FaultDetector:
             return f"deviation: {off:.2f} m off its way"
         since = self.still_since.get(agv.id)
         moved = since is not None and agv.odometer_m > since[1] + 0.01
-        if since is None or moved or agv.mission is None or agv.paused:
+        # the clock runs only while its way is released: an AGV that waited its turn (for a
+        # station, a dead end, a zone another holds) has not stood with its way open
+        waiting = agv.released <= 0
+        if since is None or moved or agv.mission is None or agv.paused or waiting:
             self.still_since[agv.id] = (now, agv.odometer_m)
             return None
-        if agv.released > 0 and now - since[0] > self.stuck_after:
+        if now - since[0] > self.stuck_after:
             return f"stuck: standing for {now - since[0]:.0f} s with its way released"
         return None
 
