@@ -42,6 +42,8 @@ class Floor:
     ticks: int = 0
     last_t: float = 0.0
     out_of_order: int = 0
+    versions: dict[str, str] = field(default_factory=dict)
+    """The protocol version each vehicle announces (2.1.0 unless given)."""
 
     def publish(self, name: str, payload: bytes, kind: str) -> None:
         self.sent.append((name, payload))
@@ -56,7 +58,8 @@ class Floor:
             self.say(v, "state")
 
     def say(self, v: Vehicle, kind: str) -> None:
-        h = self.headers.setdefault(v.serial, Headers(VERSION, "agvtwin", v.serial)).next(kind)
+        version = self.versions.get(v.serial, VERSION)
+        h = self.headers.setdefault(v.serial, Headers(version, "agvtwin", v.serial)).next(kind)
         message = getattr(v, kind)(h)
         self.fleet.receive(topic("uagv", "v2", "agvtwin", v.serial, kind), message.encode())
 
@@ -87,12 +90,16 @@ class Floor:
                 if isinstance(e, MissionFinished) and (agv is None or e.agv == agv)]  # fmt: skip
 
 
-def _floor(name: str = "factory-twin", vehicles: list[Vehicle] | None = None) -> Floor:
+def _floor(
+    name: str = "factory-twin",
+    vehicles: list[Vehicle] | None = None,
+    versions: dict[str, str] | None = None,
+) -> Floor:
     path = find_scenario(name)
     spec = load_scenario(path)
     setup, options, _ = resolve(spec, path.parent, duration=3600.0)
     vehicles = vehicles or fleet_from_scenario(path)
-    floor = Floor(None, {v.serial: v for v in vehicles})  # type: ignore[arg-type]
+    floor = Floor(None, {v.serial: v for v in vehicles}, versions=dict(versions or {}))  # type: ignore[arg-type]
     floor.fleet = Vda5050Fleet(MasterControl(setup, options), [v.serial for v in vehicles],
                                spec.name, floor, clock=lambda: floor.t)  # fmt: skip
     for v in vehicles:
@@ -126,6 +133,28 @@ def test_missions_are_delivered_through_orders_no_two_agvs_meet_and_every_messag
             key = (o.order_id, node.sequence_id)
             assert not released.get(key) or node.released, "a released node taken back"
             released[key] = node.released
+
+
+def test_each_vehicle_is_written_to_in_the_version_it_announces():
+    # one vehicle announces 2.0.0 (a strict 2.0 vehicle rejects 2.1 orders), the others 2.1.0
+    floor = _floor(versions={"agv-1": "2.0.0"})
+    floor.run(400.0)
+    seen = Counter()
+    for name, payload in floor.sent:
+        message = json.loads(payload)
+        want = "2.0.0" if name.split("/")[-2] == "agv-1" else "2.1.0"
+        assert message["version"] == want, name
+        _valid(want, name.rsplit("/", 1)[-1], message)
+        seen[want] += 1
+    assert seen["2.0.0"] > 10 and seen["2.1.0"] > 10
+    assert floor.delivered("agv-1") and floor.fleet.figures.rejections == 0
+
+
+def test_a_vehicle_of_another_major_version_is_refused_not_driven():
+    floor = _floor(versions={"agv-1": "3.0.0"})
+    floor.run(30.0)
+    assert floor.fleet.figures.refused > 0
+    assert not [n for n, _ in floor.sent if n.split("/")[-2] == "agv-1"]
 
 
 def test_a_factsheet_limits_the_nodes_of_every_order():

@@ -40,6 +40,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from agvtwin.adapters.sim import mission_infos, notice_event
+from agvtwin.adapters.vda5050 import v2_0
 from agvtwin.adapters.vda5050.common import parse_timestamp
 from agvtwin.adapters.vda5050.listener import StateMapper
 from agvtwin.adapters.vda5050.master import OrderSender, Publisher
@@ -63,6 +64,21 @@ log = logging.getLogger(__name__)
 DONE_STATES = ("FINISHED", "FAILED")
 
 
+def spoken_version(announced: str) -> str:
+    """The protocol version the master writes to a vehicle whose headers say ``announced``:
+    2.0.0 to a 2.0 vehicle (a strict one rejects every 2.1 order as incompatible), 2.1.0 to
+    2.1 and to later 2.x vehicles (a minor version reads the ones before it).
+
+    Raises:
+        ValueError: for another major version (its messages are refused: the master speaks 2).
+    """
+    major, _, rest = announced.partition(".")
+    minor = rest.partition(".")[0]
+    if major != "2" or not minor.isdigit():
+        raise ValueError(f"VDA 5050 version {announced!r}: the master speaks 2.0 and 2.1")
+    return v2_0.VERSION if int(minor) == 0 else VERSION
+
+
 @dataclass
 class _Agv:
     """What the master knows of one AGV beyond the control's plan."""
@@ -70,6 +86,8 @@ class _Agv:
     name: str
     index: int
     manufacturer: str | None = None
+    version: str = VERSION
+    """The protocol version the master writes to it (see :func:`spoken_version`)."""
     headers: Headers | None = None
     sender: OrderSender | None = None
     orders: int = 0
@@ -326,13 +344,21 @@ class Vda5050Fleet:
         figures.messages[kind] = figures.messages.get(kind, 0) + 1
         try:
             if kind == "state":
-                self._state(a, manufacturer, State.decode(payload))
+                s = State.decode(payload)
+                self._speaks(a, s.version)
+                self._state(a, manufacturer, s)
             elif kind == "connection":
-                self._connection(a, Connection.decode(payload))
+                c = Connection.decode(payload)
+                self._speaks(a, c.version)
+                self._connection(a, c)
             elif kind == "factsheet":
-                self._factsheet(a, Factsheet.decode(payload))
+                f = Factsheet.decode(payload)
+                self._speaks(a, f.version)
+                self._factsheet(a, f)
             elif kind == "visualization":
                 v = Visualization.decode(payload)
+                if v.version is not None:  # optional in a visualization
+                    self._speaks(a, v.version)
                 if v.agv_position is not None:
                     speed = math.hypot(v.velocity.vx or 0.0, v.velocity.vy or 0.0) if (
                         v.velocity is not None) else 0.0  # fmt: skip
@@ -341,6 +367,17 @@ class Vda5050Fleet:
         except (ValidationError, json.JSONDecodeError, UnicodeDecodeError, ValueError) as exc:
             figures.refused += 1
             log.warning("%s: refused a %s message: %s", a.name, kind, _why(exc))
+
+    def _speaks(self, a: _Agv, announced: str) -> None:
+        """AGV ``a`` speaks the version its header announces: from now on the master writes
+        to it in that version (raises ValueError for one it does not speak)."""
+        version = spoken_version(announced)
+        if version != a.version:
+            log.info("%s speaks VDA 5050 %s: the master writes %s to it", a.name, announced,
+                     version)  # fmt: skip
+            a.version = version
+            if a.headers is not None:
+                a.headers.version = version
 
     def _connection(self, a: _Agv, c: Connection) -> None:
         self._outbox.extend(self.mapper.connection(self.now, c))
@@ -384,7 +421,7 @@ class Vda5050Fleet:
         control, i = self.control, a.index
         if a.manufacturer is None:
             a.manufacturer = manufacturer
-            a.headers = Headers(VERSION, manufacturer, a.name)
+            a.headers = Headers(a.version, manufacturer, a.name)
         pos = s.agv_position
         if pos is None:
             raise ValueError("a state without a position: the master needs one")
