@@ -157,6 +157,25 @@ def test_a_vehicle_of_another_major_version_is_refused_not_driven():
     assert not [n for n, _ in floor.sent if n.split("/")[-2] == "agv-1"]
 
 
+def test_another_makers_vehicle_with_our_serial_and_a_state_for_another_change_nothing():
+    floor = _floor()
+    floor.run(100.0)
+    before = len(floor.delivered("agv-1"))
+    broken = Connection(**Headers(VERSION, "othermaker", "agv-1").next("connection"),
+                        connection_state="CONNECTIONBROKEN")  # fmt: skip
+    floor.fleet.receive(topic("uagv", "v2", "othermaker", "agv-1", "connection"), broken.encode())
+    # agv-2's state on agv-1's topic: it speaks for another vehicle
+    other = floor.vehicles["agv-2"]
+    spoof = other.state(Headers(VERSION, "agvtwin", "agv-2").next("state"))
+    floor.fleet.receive(topic("uagv", "v2", "agvtwin", "agv-1", "state"), spoof.encode())
+    floor.run(300.0)
+    assert floor.fleet.figures.refused == 2
+    assert not [e for e in floor.events if isinstance(e, ConnectionChanged) and e.agv == "agv-1"
+                and not e.connected]  # fmt: skip
+    assert len(floor.delivered("agv-1")) > before  # agv-1 kept its work
+    assert floor.fleet.figures.contradicting == 0
+
+
 def test_a_factsheet_limits_the_nodes_of_every_order():
     path = find_scenario("factory-twin")
     vehicles = fleet_from_scenario(path)

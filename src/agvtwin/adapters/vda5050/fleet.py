@@ -343,22 +343,26 @@ class Vda5050Fleet:
         figures = self.figures
         figures.messages[kind] = figures.messages.get(kind, 0) + 1
         try:
+            if a.manufacturer is not None and manufacturer != a.manufacturer:
+                raise ValueError(
+                    f"from manufacturer {manufacturer!r}, but {a.name} is {a.manufacturer!r}'s "
+                    "(a vehicle is its manufacturer and serial number)"
+                )
             if kind == "state":
                 s = State.decode(payload)
-                self._speaks(a, s.version)
+                self._identify(a, manufacturer, s.version, s.manufacturer, s.serial_number)
                 self._state(a, manufacturer, s)
             elif kind == "connection":
                 c = Connection.decode(payload)
-                self._speaks(a, c.version)
+                self._identify(a, manufacturer, c.version, c.manufacturer, c.serial_number)
                 self._connection(a, c)
             elif kind == "factsheet":
                 f = Factsheet.decode(payload)
-                self._speaks(a, f.version)
+                self._identify(a, manufacturer, f.version, f.manufacturer, f.serial_number)
                 self._factsheet(a, f)
             elif kind == "visualization":
                 v = Visualization.decode(payload)
-                if v.version is not None:  # optional in a visualization
-                    self._speaks(a, v.version)
+                self._identify(a, manufacturer, v.version, v.manufacturer, v.serial_number)
                 if v.agv_position is not None:
                     speed = math.hypot(v.velocity.vx or 0.0, v.velocity.vy or 0.0) if (
                         v.velocity is not None) else 0.0  # fmt: skip
@@ -367,6 +371,25 @@ class Vda5050Fleet:
         except (ValidationError, json.JSONDecodeError, UnicodeDecodeError, ValueError) as exc:
             figures.refused += 1
             log.warning("%s: refused a %s message: %s", a.name, kind, _why(exc))
+
+    def _identify(
+        self,
+        a: _Agv,
+        manufacturer: str,
+        announced: str | None,
+        says_manufacturer: str | None,
+        says_serial: str | None,
+    ) -> None:
+        """Check a message's header against its topic (raises ValueError: a message that
+        speaks for another vehicle is refused), then take the vehicle's version from it."""
+        for field_, said, topic_level in (("manufacturer", says_manufacturer, manufacturer),
+                                          ("serialNumber", says_serial, a.name)):  # fmt: skip
+            if said is not None and said != topic_level:
+                raise ValueError(f"its header's {field_} is {said!r}, its topic's {topic_level!r}")
+        if announced is not None:  # optional in a visualization
+            self._speaks(a, announced)
+        if a.manufacturer is None:  # the first manufacturer heard with this serial: the vehicle's
+            a.manufacturer = manufacturer
 
     def _speaks(self, a: _Agv, announced: str) -> None:
         """AGV ``a`` speaks the version its header announces: from now on the master writes
@@ -419,8 +442,7 @@ class Vda5050Fleet:
     def _state(self, a: _Agv, manufacturer: str, s: State) -> None:
         sent = parse_timestamp(s.timestamp)  # a state whose time cannot be read: refused
         control, i = self.control, a.index
-        if a.manufacturer is None:
-            a.manufacturer = manufacturer
+        if a.headers is None:
             a.headers = Headers(a.version, manufacturer, a.name)
         pos = s.agv_position
         if pos is None:
