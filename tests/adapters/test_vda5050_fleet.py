@@ -176,6 +176,19 @@ def test_another_makers_vehicle_with_our_serial_and_a_state_for_another_change_n
     assert floor.fleet.figures.contradicting == 0
 
 
+def test_a_vehicle_that_comes_online_unheard_is_asked_for_its_state():
+    floor = _floor(versions={"agv-1": "2.0.0"})
+    online = Connection(**Headers("2.0.0", "agvtwin", "agv-1").next("connection"),
+                        connection_state="ONLINE")  # fmt: skip
+    floor.fleet.receive(topic("uagv", "v2", "agvtwin", "agv-1", "connection"), online.encode())
+    floor.fleet.take_in()
+    asked = [json.loads(p) for n, p in floor.sent if n.endswith("agv-1/instantActions")]
+    assert [a["actionType"] for m in asked for a in m["actions"]] == ["stateRequest"]
+    assert asked[0]["version"] == "2.0.0"
+    _valid("2.0.0", "instantActions", asked[0])
+    assert not [n for n, _ in floor.sent if n.split("/")[-2] != "agv-1"]  # only the unheard
+
+
 def test_a_factsheet_limits_the_nodes_of_every_order():
     path = find_scenario("factory-twin")
     vehicles = fleet_from_scenario(path)

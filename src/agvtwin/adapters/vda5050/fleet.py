@@ -404,6 +404,12 @@ class Vda5050Fleet:
 
     def _connection(self, a: _Agv, c: Connection) -> None:
         self._outbox.extend(self.mapper.connection(self.now, c))
+        if c.connection_state == "ONLINE" and a.headers is None and a.manufacturer is not None:
+            # online, and no state heard yet (e.g. sent before the master subscribed: the
+            # connection topic is retained, states are not): ask for one now rather than wait
+            # up to the 30 s the specification allows between states
+            a.headers = Headers(a.version, a.manufacturer, a.name)
+            self._instant(a.name, "stateRequest")
         if c.connection_state != "ONLINE" and not a.lost:
             log.warning("%s is %s: planned round until it is heard again", a.name,
                         c.connection_state)  # fmt: skip
