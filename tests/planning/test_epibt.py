@@ -10,9 +10,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from agvtwin.planning import epibt
-from agvtwin.planning.escape import SETBACKS, plan_escape
+from agvtwin.planning.escape import SETBACKS, Escape, plan_escape
 from agvtwin.planning.guidance import STEP, lane_costs
 from agvtwin.planning.lattice import (
+    Lattice,
     bfs_distances,
     lattice_of,
     rotation_distances,
@@ -271,12 +272,18 @@ def test_vertex_tables_on_lanes_are_the_cheapest_ways(seed: int) -> None:
     assert np.array_equal(weighted_distances(lat.nbr, goal, ones), bfs_distances(lat.nbr, goal))
 
 
-def test_an_escape_takes_an_agv_past_one_coming_head_on_in_a_corridor() -> None:
+def _head_on_escape() -> tuple[Lattice, np.ndarray, Escape]:
+    """Two AGVs head-on in a corridor with one bay: the escape for AGV 0 to the far end."""
     lat = lattice_of(floor(["#.#####", "......."]))
     at = lambda a, b: int(lat.vertex_of_zone[a * 7 + b])  # noqa: E731
     vertices = np.array([at(1, 2), at(1, 3)], dtype=np.int32)
     out = plan_escape(lat, vertices, 0, at(1, 6))
     assert out is not None
+    return lat, vertices, out
+
+
+def test_an_escape_takes_an_agv_past_one_coming_head_on_in_a_corridor() -> None:
+    lat, vertices, out = _head_on_escape()
     configs = lat.vertices(lat.zones(out.configs))
     assert configs[0].tolist() == vertices[out.agents].tolist()
     row = int(np.flatnonzero(out.agents == 0)[0])
@@ -287,11 +294,7 @@ def test_an_escape_takes_an_agv_past_one_coming_head_on_in_a_corridor() -> None:
 
 
 def test_an_escape_repeats_a_step_that_was_not_carried_out() -> None:
-    lat = lattice_of(floor(["#.#####", "......."]))
-    at = lambda a, b: int(lat.vertex_of_zone[a * 7 + b])  # noqa: E731
-    vertices = np.array([at(1, 2), at(1, 3)], dtype=np.int32)
-    out = plan_escape(lat, vertices, 0, at(1, 6))
-    assert out is not None
+    lat, vertices, out = _head_on_escape()
     headings = np.zeros(2, dtype=np.int64)
     # walk the plan until some AGV moves, then pretend that step was late (nobody moved)
     for _ in range(20):
@@ -307,11 +310,7 @@ def test_an_escape_repeats_a_step_that_was_not_carried_out() -> None:
 
 
 def test_an_escape_whose_group_stays_held_up_is_given_up() -> None:
-    lat = lattice_of(floor(["#.#####", "......."]))
-    at = lambda a, b: int(lat.vertex_of_zone[a * 7 + b])  # noqa: E731
-    vertices = np.array([at(1, 2), at(1, 3)], dtype=np.int32)
-    out = plan_escape(lat, vertices, 0, at(1, 6))
-    assert out is not None
+    lat, vertices, out = _head_on_escape()
     # 4-neighbour model: every call moves someone; nobody ever does (held up outside it)
     for _ in range(SETBACKS + 1):
         assert not out.done(vertices)
