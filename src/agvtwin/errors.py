@@ -20,6 +20,12 @@ class ParameterError(AgvtwinError):
     """An option or parameter has a value that cannot work (e.g. a zone size <= 0)."""
 
 
+class UnchangedError(AgvtwinError):
+    """An operator's action that would change nothing (a zone blocked twice, an AGV resumed
+    that is not paused, a charge asked twice): refused with what the state is, and nothing
+    is stored (the REST API answers 409)."""
+
+
 class EmptyFloorError(AgvtwinError):
     """The floor has no free zone, so there is nothing to plan on."""
 

@@ -97,6 +97,40 @@ def test_an_agv_sent_to_charge_goes_to_a_charger(served: Served) -> None:
                           if e["type"] == "ChargingStarted" and e["agv"] == agv], 60)  # fmt: skip
 
 
+def test_an_action_that_changes_nothing_answers_409_with_the_state_and_stores_nothing(
+    served: Served,
+) -> None:
+    operator_events = ("ZoneBlocked", "ZoneUnblocked", "PauseChanged")
+    stored: list[str] = []
+    with served.source.lock:  # not while the twin steps
+        served.source.twin.subscribe(
+            lambda _s, events: stored.extend(type(e).__name__ for e in events)
+        )
+    with _client(served) as c:
+        agv = wait_for(lambda: c.get("/api/agvs").json())[0]["id"]
+        steps = [
+            ("/api/zones/block", {"zone": [2, 2]}, 200, None),
+            ("/api/zones/block", {"zone": [2, 2]}, 409, "zone (2, 2) is blocked already"),
+            ("/api/zones/unblock", {"zone": [2, 2]}, 200, None),
+            ("/api/zones/unblock", {"zone": [2, 2]}, 409, "zone (2, 2) is not blocked"),
+            (f"/api/agvs/{agv}/pause", None, 200, None),
+            (f"/api/agvs/{agv}/pause", None, 409, f"{agv} is paused already"),
+            (f"/api/agvs/{agv}/resume", None, 200, None),
+            (f"/api/agvs/{agv}/resume", None, 409, f"{agv} is not paused"),
+            (f"/api/agvs/{agv}/charge", None, 202, None),
+            (f"/api/agvs/{agv}/charge", None, 409, "already"),
+        ]
+        for path, body, status, says in steps:
+            r = c.post(path, json=body, headers=AUTH)
+            assert r.status_code == status, (path, r.text)
+            if says is not None:
+                assert says in r.json()["detail"]
+        kept = [k for k in stored if k in operator_events]
+        assert kept == ["ZoneBlocked", "ZoneUnblocked", "PauseChanged", "PauseChanged"]
+        log = [e["type"] for e in c.get("/api/events").json() if e["type"] in operator_events]
+        assert log == kept  # the log holds the four that changed something, once each
+
+
 def test_the_clock_pauses_and_changes_speed(served: Served) -> None:
     with _client(served) as c:
         assert c.post("/api/clock", json={"paused": True}, headers=AUTH).json()["paused"] is True

@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from agvtwin.app import App, build
-from agvtwin.errors import ParameterError
+from agvtwin.errors import ParameterError, UnchangedError
 from agvtwin.sim.scenario import load_scenario
 from agvtwin.twin.events import (
     ChargingStarted,
@@ -25,6 +25,7 @@ from agvtwin.twin.events import (
 from agvtwin.twin.history import History
 from agvtwin.twin.model import TwinSnapshot, replay
 from agvtwin.twin.runtime import recalculation_interval
+from agvtwin.twin.services import ReserveCharging
 from tests.conftest import write_ros_map, zones_image
 
 # Two corridors joined at both ends: from a to b the top one is 7 zones, the bottom one 11.
@@ -200,3 +201,49 @@ def test_a_scenarios_operator_blocks_and_unblocks_zones_at_set_times(tmp_path) -
     inside = [e for e in events if isinstance(e, StateReported) and e.zone == (0, 4)
               and kinds[0][1] < e.t < kinds[1][1]]  # fmt: skip
     assert inside == [] and app.twin.summary()["operator"] == {"actions": 2}
+
+
+def test_an_operator_action_that_changes_nothing_is_refused_and_stores_no_event(
+    tmp_path,
+) -> None:
+    history = History(str(tmp_path / "twin.db"))
+    app = _app(_scenario(tmp_path, twin={"sensor": None}), history=history, duration=60.0)
+    twin = app.twin
+    twin.run(5.0)
+    twin.block((0, 4))
+    twin.pause("agv-1", True)
+    twin.charge("agv-2")
+    stored = history.count()
+    refused = [
+        (lambda: twin.block((0, 4), strict=True), r"zone \(0, 4\) is blocked already"),
+        (lambda: twin.unblock((0, 2), strict=True), r"zone \(0, 2\) is not blocked"),
+        (lambda: twin.pause("agv-1", True), "agv-1 is paused already"),
+        (lambda: twin.pause("agv-2", False), "agv-2 is not paused"),
+        (lambda: twin.charge("agv-2"), "agv-2 is asked to charge already"),
+    ]
+    for action, says in refused:
+        with pytest.raises(UnchangedError, match=says):
+            action()
+    assert history.count() == stored and twin.snapshot.events == stored
+    twin.block((0, 4))  # a script's repeat: skipped, nothing stored either
+    twin.unblock((0, 2))
+    assert history.count() == stored
+    twin.pause("agv-1", False)
+    twin.unblock((0, 4))
+    charging = next(s for s in twin.services if isinstance(s, ReserveCharging))
+    while "agv-2" not in charging.sent and twin.snapshot.t < 60.0:
+        twin.step()
+    assert "agv-2" in charging.sent  # sent to the charger: asked again, it says so
+    with pytest.raises(UnchangedError, match=r"agv-2 is (on its way to|charging at) c already"):
+        twin.charge("agv-2")
+
+
+def test_a_scenarios_operator_that_repeats_an_action_stores_it_once(tmp_path) -> None:
+    operator = [{"at": 10, "block": [0, 4]}, {"at": 20, "block": [0, 4]},
+                {"at": 30, "unblock": [0, 4]}, {"at": 40, "unblock": [0, 4]}]  # fmt: skip
+    app = _app(_scenario(tmp_path, twin={"sensor": None, "operator": operator}), duration=50.0)
+    events = _events(app)
+    app.run()
+    kinds = [type(e).__name__ for e in events if type(e).__name__.startswith("Zone")]
+    assert kinds == ["ZoneBlocked", "ZoneUnblocked"]
+    assert app.twin.summary()["operator"] == {"actions": 4}  # the script went on

@@ -127,7 +127,8 @@ class Source(Protocol):
         ...
 
     def block(self, zone: Zone, blocked: bool) -> None:
-        """Close a zone (or open it); raises :class:`ReadOnlyError` on a replay."""
+        """Close a zone (or open it); raises :class:`ReadOnlyError` on a replay and
+        :class:`~agvtwin.errors.UnchangedError` (storing nothing) when it is so already."""
         ...
 
     def add_mission(self, origin: str, destination: str) -> int:
@@ -135,11 +136,11 @@ class Source(Protocol):
         ...
 
     def pause_agv(self, agv: str, paused: bool) -> None:
-        """Stop an AGV where it is, or let it go on."""
+        """Stop an AGV where it is, or let it go on (UnchangedError when it is so already)."""
         ...
 
     def charge(self, agv: str) -> None:
-        """Send an AGV to charge."""
+        """Send an AGV to charge (UnchangedError when it charges, goes to, or is to already)."""
         ...
 
 
@@ -368,13 +369,14 @@ class LiveRun:
     # acting ------------------------------------------------------------------------------
 
     def block(self, zone: Zone, blocked: bool) -> None:
-        """Close a zone to AGVs (or open it again); the fleet replans."""
+        """Close a zone to AGVs (or open it again); the fleet replans. One blocked already
+        (or not blocked) is refused: :class:`~agvtwin.errors.UnchangedError`."""
         with self.lock:
             self._running()
             if blocked:
-                self.twin.block(zone)
+                self.twin.block(zone, strict=True)
             else:
-                self.twin.unblock(zone)
+                self.twin.unblock(zone, strict=True)
 
     def add_mission(self, origin: str, destination: str) -> int:
         """A mission between two stations, released now."""

@@ -263,31 +263,33 @@ def create_app(source: Source, token: str | None = None) -> FastAPI:
 
     @app.post("/api/zones/block", dependencies=act, tags=["floor"])
     def block(body: ZoneRequest) -> dict[str, Any]:
-        """Close a zone to AGVs: the twin regenerates the graph and the fleet replans."""
+        """Close a zone to AGVs: the twin regenerates the graph and the fleet replans (409,
+        and nothing stored, if an operator blocked it already)."""
         source.block((body.zone[0], body.zone[1]), True)
         return {"blocked": list(body.zone)}
 
     @app.post("/api/zones/unblock", dependencies=act, tags=["floor"])
     def unblock(body: ZoneRequest) -> dict[str, Any]:
-        """Open a zone an operator closed."""
+        """Open a zone an operator closed (409, and nothing stored, if it is not blocked)."""
         source.block((body.zone[0], body.zone[1]), False)
         return {"unblocked": list(body.zone)}
 
     @app.post("/api/agvs/{agv}/pause", dependencies=act, tags=["fleet"])
     def pause(agv: str) -> dict[str, Any]:
-        """Stop an AGV where it is; it keeps its mission."""
+        """Stop an AGV where it is; it keeps its mission (409 if it is paused already)."""
         source.pause_agv(known_agv(agv), True)
         return {"agv": agv, "paused": True}
 
     @app.post("/api/agvs/{agv}/resume", dependencies=act, tags=["fleet"])
     def resume(agv: str) -> dict[str, Any]:
-        """Let a paused AGV go on."""
+        """Let a paused AGV go on (409 if it is not paused)."""
         source.pause_agv(known_agv(agv), False)
         return {"agv": agv, "paused": False}
 
     @app.post("/api/agvs/{agv}/charge", dependencies=act, status_code=202, tags=["fleet"])
     def charge(agv: str) -> dict[str, Any]:
-        """Send an AGV to the nearest free charger (after its mission, if it has one)."""
+        """Send an AGV to the nearest free charger (after its mission, if it has one); 409 if
+        it is charging, on its way to a charger, or asked to charge already."""
         source.charge(known_agv(agv))
         return {"agv": agv, "charge": "requested"}
 

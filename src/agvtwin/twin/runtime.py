@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agvtwin.errors import AgvtwinError, ParameterError
+from agvtwin.errors import ParameterError, UnchangedError
 from agvtwin.floor.diff import diff_graphs
 from agvtwin.floor.graph import FloorGraph
 from agvtwin.floor.model import FloorModel
@@ -37,7 +37,7 @@ from agvtwin.twin.events import (
 )
 from agvtwin.twin.history import History
 from agvtwin.twin.mapping import LatestMap, first_seen, regenerate
-from agvtwin.twin.model import TwinSnapshot, apply, replay
+from agvtwin.twin.model import AgvTwin, TwinSnapshot, apply, replay
 from agvtwin.twin.services import ReserveCharging, Service
 from agvtwin.twin.vehicles import VehicleAdapter
 
@@ -80,6 +80,18 @@ def recalculation_interval(
     other = max(agv_speed if agvs > 1 else 0.0, walking_speed if people else 0.0)
     closing = agv_speed + other
     return min(10.0, max(0.5, spacing / closing / 2))
+
+
+def _charge_pending(service: ReserveCharging, agv: AgvTwin) -> str | None:
+    """Why an operator's charge request for ``agv`` would change nothing (None: it would)."""
+    if agv.charger is not None:
+        return f"is charging at {agv.charger} already"
+    if agv.id in service.sent:
+        return f"is on its way to {service.sent[agv.id]} already"
+    if agv.id in service.requested:
+        when = "once its mission is done" if agv.mission is not None else "when one is free"
+        return f"is asked to charge already: it goes to a charger {when}"
+    return None
 
 
 class Twin:
@@ -197,21 +209,52 @@ class Twin:
         for subscriber in self.subscribers:
             subscriber(snapshot, done)
 
-    def block(self, zone: Zone) -> None:
-        """An operator closes a zone: the fleet plans round it from now on."""
+    def block(self, zone: Zone, *, strict: bool = False) -> None:
+        """An operator closes a zone: the fleet plans round it from now on.
+
+        A zone an operator blocked already stays so and nothing is stored (a scenario's
+        script, which a resumed twin runs again from its start, goes on); ``strict`` (an
+        operator's request, which is answered) raises instead.
+
+        Raises:
+            ParameterError: the zone is not free floor.
+            UnchangedError: with ``strict``, the zone is blocked already.
+        """
         self._check_zone(zone)
+        if zone in self._snapshot.blocked:
+            self._unchanged(strict, f"zone {tuple(zone)} is blocked already")
+            return
         self.record([ZoneBlocked(self._adapter.now, zone)])
         self._apply_closures()
 
-    def unblock(self, zone: Zone) -> None:
-        """An operator opens a zone again."""
+    def unblock(self, zone: Zone, *, strict: bool = False) -> None:
+        """An operator opens a zone that an operator blocked; one that is not blocked is left
+        as it is, as in :meth:`block`.
+
+        Raises:
+            ParameterError: the zone is not free floor.
+            UnchangedError: with ``strict``, the zone is not blocked.
+        """
         self._check_zone(zone)
+        if zone not in self._snapshot.blocked:
+            state = f"zone {tuple(zone)} is not blocked"
+            if zone in self._snapshot.closed:
+                state += " (the latest map closes it: an obstacle the AGVs see)"
+            self._unchanged(strict, state)
+            return
         self.record([ZoneUnblocked(self._adapter.now, zone)])
         self._apply_closures()
 
     def pause(self, agv: str, paused: bool) -> None:
-        """An operator stops an AGV where it is, keeping its mission (or lets it go on)."""
+        """An operator stops an AGV where it is, keeping its mission (or lets it go on).
+
+        Raises:
+            ParameterError: an unknown AGV.
+            UnchangedError: it is paused already (or, to go on, not paused); nothing is stored.
+        """
         self._check_agv(agv)
+        if self._snapshot.agvs[agv].paused == paused:
+            raise UnchangedError(f"{agv} is paused already" if paused else f"{agv} is not paused")
         self._adapter.pause(agv, paused)
         self.record([PauseChanged(self._adapter.now, agv, paused)])
 
@@ -226,14 +269,27 @@ class Twin:
 
     def charge(self, agv: str) -> None:
         """An operator sends an AGV to charge: at once if it is free, else after its
-        mission (the charging service picks the charger)."""
+        mission (the charging service picks the charger).
+
+        Raises:
+            ParameterError: an unknown AGV, or no charging service.
+            UnchangedError: it is charging, on its way to a charger, or asked to already.
+        """
         self._check_agv(agv)
         charging = [s for s in self.services if isinstance(s, ReserveCharging)]
         if not charging:
             raise ParameterError("this twin runs no charging service")
+        for service in charging:  # all checked before any is asked
+            pending = _charge_pending(service, self._snapshot.agvs[agv])
+            if pending is not None:
+                raise UnchangedError(f"{agv} {pending}")
         for service in charging:
-            if not service.request(agv):
-                raise AgvtwinError(f"{agv} is on its way to a charger or charging already")
+            service.request(agv)
+
+    def _unchanged(self, strict: bool, state: str) -> None:
+        if strict:
+            raise UnchangedError(state)
+        log.info("operator action skipped: %s", state)
 
     def _check_agv(self, agv: str) -> None:
         if agv not in self._snapshot.agvs:
