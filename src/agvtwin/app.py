@@ -116,10 +116,8 @@ def build(
             battery_wh=setup.params.battery_wh, reserve=t.charging.reserve,
             layers=list(options.link.layers), latency=options.link.latency,
         )  # fmt: skip
-    if twin.resumed:
+    if twin.resumed:  # the twin told its services what the history holds
         twin.record(restart_events(twin.snapshot))
-        for service in services:  # they start afresh: tell them what the history holds
-            service.observe(stored)
     return App(scenario, floor, setup, sim, adapter, twin, options)
 
 
@@ -147,7 +145,8 @@ def build_fleet(
     setup, options, floor = resolve(scenario, base, agvs, duration, seed, planner)
     control = MasterControl(setup, options)
     names = [f"agv-{i + 1}" for i in range(control.n)]
-    fleet = Vda5050Fleet(control, names, scenario.name, interface=interface)
+    sites = {s.name: s.parameters for s in scenario.stations if s.kind != "charger"}
+    fleet = Vda5050Fleet(control, names, scenario.name, interface=interface, stations=sites)
     client = Client(broker, f"agvtwin-master-{os.getpid()}", on_message=fleet.receive,
                     subscriptions=fleet.subscriptions())  # fmt: skip
     fleet.publisher = client

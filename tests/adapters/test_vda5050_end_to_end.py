@@ -170,13 +170,16 @@ def test_a_fleet_over_the_broker_survives_a_killed_agv_bad_messages_and_a_broker
                       stranger.state(Headers(VERSION, "agvtwin", "agv-99").next("state")).encode(),
                       "state")  # fmt: skip
         liar = Vehicle("agv-1", 30.5, 2.5, 0.0, "e2e")  # where agv-1 holds no zone
-        rogue.publish(state_topic, liar.state(Headers(VERSION, "agvtwin", "agv-1").next(
-            "state")).encode(), "state")  # fmt: skip
+        replayed = liar.state(Headers(VERSION, "agvtwin", "agv-1").next("state"))  # headerId 0
+        rogue.publish(state_topic, replayed.encode(), "state")
+        ahead = Headers(VERSION, "agvtwin", "agv-1", counts={"state": 10**6})
+        rogue.publish(state_topic, liar.state(ahead.next("state")).encode(), "state")
         rogue.stop()
 
         def refused() -> bool:
             f = fleet()
-            return f["refused"] >= 2 and f["unknown"] >= 1 and f["contradicting"] >= 1
+            return (f["refused"] >= 2 and f["unknown"] >= 1 and f["contradicting"] >= 1
+                    and f["stale"] >= 1)  # fmt: skip
 
         _wait("the bad messages refused", refused, 15)
         count = len(delivered())

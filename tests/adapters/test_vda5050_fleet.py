@@ -44,6 +44,8 @@ class Floor:
     out_of_order: int = 0
     versions: dict[str, str] = field(default_factory=dict)
     """The protocol version each vehicle announces (2.1.0 unless given)."""
+    every: int = 20
+    """Ticks between the states a vehicle sends when nothing happens (20: every second)."""
 
     def publish(self, name: str, payload: bytes, kind: str) -> None:
         self.sent.append((name, payload))
@@ -70,7 +72,7 @@ class Floor:
             self.ticks += 1
             on = [v for s, v in self.vehicles.items() if s not in self.off]
             for v in on:
-                if v.step(DT) or self.ticks % 20 == 0:
+                if v.step(DT) or self.ticks % self.every == 0:
                     self.say(v, "state")
             every = list(self.vehicles.values())
             for k, a in enumerate(every):
@@ -94,14 +96,18 @@ def _floor(
     name: str = "factory-twin",
     vehicles: list[Vehicle] | None = None,
     versions: dict[str, str] | None = None,
+    parameters: dict[str, str] | None = None,
 ) -> Floor:
+    """The scenario's floor and fleet; ``parameters`` go with every station's pick and drop."""
     path = find_scenario(name)
     spec = load_scenario(path)
     setup, options, _ = resolve(spec, path.parent, duration=3600.0)
     vehicles = vehicles or fleet_from_scenario(path)
     floor = Floor(None, {v.serial: v for v in vehicles}, versions=dict(versions or {}))  # type: ignore[arg-type]
+    stations = {s.name: dict(parameters or {}) for s in spec.stations if s.kind != "charger"}
     floor.fleet = Vda5050Fleet(MasterControl(setup, options), [v.serial for v in vehicles],
-                               spec.name, floor, clock=lambda: floor.t)  # fmt: skip
+                               spec.name, floor, clock=lambda: floor.t,
+                               stations=stations)  # fmt: skip
     for v in vehicles:
         floor.say(v, "factsheet")
     return floor

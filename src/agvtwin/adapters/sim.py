@@ -176,6 +176,10 @@ class SimAdapter:
             for i, name in enumerate(self._names)
         ]
 
+    def silent_after(self, agv: str) -> float | None:
+        """The twin's limit: every simulated AGV reports at the scenario's state interval."""
+        return None
+
     def waiting(self) -> list[tuple[str, Zone, Zone]]:
         """The paper planner's waiting AGVs, waiting zones and collision areas."""
         sim = self.sim

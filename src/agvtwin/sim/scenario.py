@@ -12,6 +12,7 @@ floor: {map: maps/hall.yaml, zone_size: 1.0}   # a path relative to this file, o
 stations:
   - {name: press, zone: [4, 7]}                 # zone (row, column) ...
   - {name: dock, x: 12.5, y: 3.5}               # ... or a world position in metres
+  - {name: rack, zone: [2, 3], parameters: {stationType: rack, loadType: EPAL}}  # VDA 5050
 fleet: {count: 4, agv: {max_speed: 1.2}}        # starts: zones or station names (optional)
 missions:
   per_hour: {press: {dock: 20}, dock: {press: 20}}
@@ -68,13 +69,18 @@ class FloorSpec(_Strict):
 
 
 class StationSpec(_Strict):
-    """A named place: by zone ``[row, column]`` or by world position ``x``, ``y`` (metres)."""
+    """A named place: by zone ``[row, column]`` or by world position ``x``, ``y`` (metres).
+
+    ``parameters`` go with the ``pick`` and ``drop`` actions a VDA 5050 vehicle does there,
+    as the specification names them (``stationType``, ``loadType``, ``loadId``, ...): a
+    vehicle whose factsheet requires one the station does not give is not sent there."""
 
     name: Annotated[str, Field(min_length=1)]
     kind: str = "station"
     zone: tuple[int, int] | None = None
     x: float | None = None
     y: float | None = None
+    parameters: dict[Annotated[str, Field(min_length=1)], str | bool | int | float] = {}
 
     @model_validator(mode="after")
     def _one_position(self) -> StationSpec:

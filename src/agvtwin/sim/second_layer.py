@@ -129,6 +129,7 @@ class SecondLayer(EngineState):
         self.charge_for = np.zeros(n)  # seconds it stays at most
         self.charging = np.zeros(n, dtype=np.bool_)  # standing on a charger, charging
         self.reserved = np.zeros(n, dtype=np.bool_)  # to get no new mission (e.g. low battery)
+        self.unfit: dict[int, frozenset[str]] = {}  # stations an AGV cannot serve (keep_from)
         self.absent = np.zeros(n, dtype=np.bool_)
         """AGVs the second layer cannot reach (a lost connection): they stay where they are,
         get no missions, and the others are planned round them."""
@@ -409,13 +410,21 @@ class SecondLayer(EngineState):
             count, asking = load(self.ends, self.front, self.asking)
         while self.waiting and free.size:
             m = self.waiting.popleft()
+            able = free
+            if self.unfit:
+                fit = [not ({m.origin, m.destination} & self.unfit.get(int(j), frozenset()))
+                       for j in free]  # fmt: skip
+                able = free[np.array(fit, dtype=np.bool_)]
+                if not able.size:
+                    unserved.append(m)  # no free AGV can do its pick and drop
+                    continue
             origin = self.stations[m.origin]
             row = self.tables.row(origin)
-            k = int(np.argmin(row[self.front[free]]))  # the nearest free AGV (lowest index on ties)
+            k = int(np.argmin(row[self.front[able]]))  # the nearest free AGV (lowest index on ties)
             if self._admitting:  # of those nearly as near, the one idle longest
-                near = row[self.front[free]] <= row[self.front[free[k]]] + DISPATCH_SLACK
-                k = int(np.flatnonzero(near)[np.argmin(self.since[free[near]])])
-            best = int(free[k])
+                near = row[self.front[able]] <= row[self.front[able[k]]] + DISPATCH_SLACK
+                k = int(np.flatnonzero(near)[np.argmin(self.since[able[near]])])
+            best = int(able[k])
             if self._admitting:
                 inside = self.ends.chain(int(self.front[best]))  # it counts there already
                 count[inside] -= 1
@@ -436,7 +445,7 @@ class SecondLayer(EngineState):
             asking[origin] = asking.get(origin, 0) + 1
             count[self.ends.chain(origin)] += 1
             self.asking[best], self.since[best], self.admitted[best] = origin, self.t, False
-            free = np.delete(free, k)
+            free = free[free != best]
         self.waiting.extendleft(reversed(unserved))  # in release order, first in line
 
     def send_to_charger(self, i: int, station: str, until_wh: float, seconds: float) -> None:
@@ -482,6 +491,14 @@ class SecondLayer(EngineState):
     def hold_back(self, i: int, held: bool) -> None:
         """Give AGV i no new missions (``held``), or let it have them again."""
         self.reserved[i] = held
+
+    def keep_from(self, i: int, stations: frozenset[str]) -> None:
+        """Give AGV i no mission that picks up or drops at one of ``stations`` (it cannot do
+        the actions there); an empty set lets it serve every station again."""
+        if stations:
+            self.unfit[i] = stations
+        else:
+            self.unfit.pop(i, None)
 
     def ways(self) -> list[list[int]]:
         """Every AGV's way as the twin shows it: the zones it is in and holds, its planned

@@ -253,6 +253,7 @@ class EngineState:
     charge_for: NDArray[np.float64]
     charging: NDArray[np.bool_]
     reserved: NDArray[np.bool_]
+    unfit: dict[int, frozenset[str]]
     absent: NDArray[np.bool_]
     notices: list[Notice]
     scans: list[RangeScan]

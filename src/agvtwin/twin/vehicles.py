@@ -118,3 +118,8 @@ class VehicleAdapter(Protocol):
         """The paper's waiting strategy now, when its planner runs: each waiting AGV with its
         waiting zone and the collision area it waits for (empty for other planners)."""
         ...
+
+    def silent_after(self, agv: str) -> float | None:
+        """Seconds without a report after which this AGV is silent, by its own rhythm (None:
+        the twin's ``faults.silent_after``)."""
+        ...

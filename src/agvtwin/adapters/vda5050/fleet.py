@@ -33,7 +33,7 @@ import queue
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
@@ -56,12 +56,37 @@ from agvtwin.errors import ParameterError
 from agvtwin.physical.model import AgvParams
 from agvtwin.physical.sensor import RangeScan
 from agvtwin.sim.master import MasterControl, Step
-from agvtwin.twin.events import Event, PathPlanned, Zone
+from agvtwin.twin.events import (
+    AlarmCleared,
+    AlarmRaised,
+    Event,
+    FaultCleared,
+    FaultRaised,
+    PathPlanned,
+    Zone,
+)
 from agvtwin.twin.vehicles import MissionInfo, Pose
 
 log = logging.getLogger(__name__)
 
 DONE_STATES = ("FINISHED", "FAILED")
+STATE_INTERVAL = 30.0
+"""Seconds a vehicle may go between states (VDA 5050 2.1 section 6.10: "at the latest every
+30 s"), unless its factsheet's ``defaultStateInterval`` says less."""
+REJECTIONS_IN_A_ROW = 3
+"""Orders a vehicle may reject in a row before the master stops sending it any (its mission,
+if not picked up yet, goes to another vehicle; the twin raises a fault)."""
+HEADER_RESTART = 5
+"""Messages in a row whose ``headerId`` is behind the last one, counting up again, after
+which the vehicle is taken to have restarted without saying so on ``connection``."""
+Value = str | bool | int | float
+
+
+def silence_limit(interval: float) -> float:
+    """Seconds without a state after which a vehicle that sends one every ``interval``
+    seconds at the latest is silent: a margin of a quarter of the interval, 2 s at least
+    (3 s for a vehicle reporting every second, 37.5 s for the specification's 30 s)."""
+    return interval + max(2.0, interval / 4)
 
 
 def spoken_version(announced: str) -> str:
@@ -103,6 +128,23 @@ class _Agv:
     paused: bool = False
     path: tuple[Zone, ...] = ()
     way: list[int] | None = None
+    heard_at: float | None = None
+    """The master's time of its last state (None: none since the master started)."""
+    gaps: deque[float] = field(default_factory=lambda: deque(maxlen=50))
+    """Seconds between its last states (its rhythm: a vehicle may report less often idle)."""
+    state_interval: float = STATE_INTERVAL
+    max_speed: float | None = None
+    silent: bool = False
+    refusing: str | None = None
+    """Why the master sends it no more orders (it rejected them), if it does not."""
+    rejected_in_row: int = 0
+    online: bool | None = None
+    unfit: str | None = None
+    """Why it cannot serve some stations (its factsheet's actions), if it cannot."""
+    header_ids: dict[str, int] = field(default_factory=dict)
+    behind: dict[str, tuple[int, int]] = field(default_factory=dict)
+    order_ids: set[str] = field(default_factory=set)
+    unknown_order: str | None = None
 
 
 @dataclass
@@ -116,6 +158,23 @@ class FleetFigures:
     orders_sent: int = 0
     rejections: int = 0
     reinitialised: int = 0
+    given_up: int = 0
+    """Vehicles the master stopped sending orders to (they rejected too many in a row)."""
+    silences: int = 0
+    out_of_range: int = 0
+    """Messages refused for a value the schema or the vehicle's factsheet does not allow."""
+    stale: int = 0
+    """Messages ignored because their ``headerId`` went back without a reconnection."""
+    unknown_orders: int = 0
+    """States naming an order the master never sent that vehicle."""
+
+
+class OutOfRangeError(ValueError):
+    """A value the schema or the vehicle's factsheet does not allow."""
+
+
+MAX_COORDINATE = 1e6
+"""Metres from a map's origin beyond which no position is believed."""
 
 
 class Vda5050Fleet:
@@ -130,6 +189,7 @@ class Vda5050Fleet:
         on_params: told the fleet's parameters when factsheets change them.
         clock: the wall clock (seconds; a test may run its own).
         wall: the time of day (seconds since the epoch: what state timestamps say).
+        stations: the parameters each station's ``pick`` and ``drop`` carry (the scenario's).
     """
 
     def __init__(
@@ -142,6 +202,7 @@ class Vda5050Fleet:
         on_params: Callable[[AgvParams], None] | None = None,
         clock: Callable[[], float] = time.monotonic,
         wall: Callable[[], float] = time.time,
+        stations: Mapping[str, Mapping[str, Value]] | None = None,
     ) -> None:
         if len(names) != control.n:
             raise ParameterError(f"{len(names)} names for a fleet of {control.n} AGVs")
@@ -168,6 +229,7 @@ class Vda5050Fleet:
         self._factsheets: dict[str, Factsheet] = {}
         self._unknown: set[str] = set()
         self._due: set[int] = set()
+        self._stations = {k: dict(v) for k, v in (stations or {}).items()}
         for i in range(control.n):  # nobody is there until heard
             control.lost(i)
 
@@ -189,6 +251,7 @@ class Vda5050Fleet:
         """Apply what arrived, plan, and send what changed (the vehicles run in real time:
         the caller paces the steps; ``until`` is not waited for)."""
         self.take_in()
+        self._silences()
         control = self.control
         control.step(self.now)
         for i in control.stop_charging:
@@ -207,6 +270,29 @@ class Vda5050Fleet:
         self.control.t = self._now
         self._drain()
         self._notices()
+
+    def silent_after(self, agv: str) -> float:
+        """Seconds without a state after which AGV ``agv`` is silent: judged by its own
+        rhythm (:func:`silence_limit` of its factsheet's ``defaultStateInterval``, else of
+        the specification's 30 s, and never below the longest gap seen between its states)."""
+        a = self._agv(agv)
+        return silence_limit(max([a.state_interval, *a.gaps]))
+
+    def _silences(self) -> None:
+        """Plan round each vehicle silent past its limit (judged by the clock: a broker down
+        silences them all); its mission, if not picked up, goes back to the line."""
+        for a in self.agvs.values():
+            if a.lost or a.heard_at is None or a.silent:
+                continue
+            quiet = self.now - a.heard_at
+            if quiet > self.silent_after(a.name):
+                log.warning("%s is silent (no state for %.0f s): planned round until heard",
+                            a.name, quiet)  # fmt: skip
+                a.silent, a.lost = True, True
+                self.figures.silences += 1
+                self.control.lost(a.index)
+                self._notices()
+                self._orders(self.control.take_changed())
 
     def poll(self) -> list[Event]:
         """The events since the last poll, in time order; the states among them count in
@@ -351,26 +437,73 @@ class Vda5050Fleet:
             if kind == "state":
                 s = State.decode(payload)
                 self._identify(a, manufacturer, s.version, s.manufacturer, s.serial_number)
-                self._state(a, manufacturer, s)
+                if self._fresh(a, kind, s.header_id):
+                    self._state(a, manufacturer, s)
             elif kind == "connection":
                 c = Connection.decode(payload)
                 self._identify(a, manufacturer, c.version, c.manufacturer, c.serial_number)
+                a.header_ids.clear()  # a reconnection: its counters may begin anew
+                a.behind.clear()
+                self._fresh(a, kind, c.header_id)
                 self._connection(a, c)
             elif kind == "factsheet":
                 f = Factsheet.decode(payload)
                 self._identify(a, manufacturer, f.version, f.manufacturer, f.serial_number)
-                self._factsheet(a, f)
+                if f.header_id is None or self._fresh(a, kind, f.header_id):
+                    self._factsheet(a, f)
             elif kind == "visualization":
                 v = Visualization.decode(payload)
                 self._identify(a, manufacturer, v.version, v.manufacturer, v.serial_number)
-                if v.agv_position is not None:
-                    speed = math.hypot(v.velocity.vx or 0.0, v.velocity.vy or 0.0) if (
-                        v.velocity is not None) else 0.0  # fmt: skip
+                fresh = v.header_id is None or self._fresh(a, kind, v.header_id)
+                if fresh and v.agv_position is not None:
+                    vel = v.velocity
                     p = v.agv_position
+                    speed = self._motion(a, p.x, p.y, vel.vx if vel else None,
+                                         vel.vy if vel else None)  # fmt: skip
                     a.pose = Pose(a.name, p.x, p.y, p.theta, speed)
         except (ValidationError, json.JSONDecodeError, UnicodeDecodeError, ValueError) as exc:
             figures.refused += 1
+            if isinstance(exc, OutOfRangeError):
+                figures.out_of_range += 1
             log.warning("%s: refused a %s message: %s", a.name, kind, _why(exc))
+
+    def _fresh(self, a: _Agv, kind: str, header_id: int) -> bool:
+        """Whether a message with this ``headerId`` is newer than the last of its kind from
+        AGV ``a`` (one that goes back without a reconnection, a duplicate or a replay, is
+        ignored and counted; :data:`HEADER_RESTART` of them counting up again are taken as a
+        vehicle that restarted without saying so)."""
+        last = a.header_ids.get(kind)
+        if last is None or header_id > last:
+            a.header_ids[kind] = header_id
+            a.behind.pop(kind, None)
+            return True
+        run, previous = a.behind.get(kind, (0, -1))
+        run = run + 1 if header_id > previous else 1
+        if run >= HEADER_RESTART:
+            log.warning("%s: its %s headerIds began anew at %d without a reconnection: taken "
+                        "as a restart", a.name, kind, header_id - run + 1)  # fmt: skip
+            a.header_ids[kind] = header_id
+            a.behind.pop(kind, None)
+            return True
+        a.behind[kind] = (run, header_id)
+        self.figures.stale += 1
+        if run == 1:
+            log.warning("%s: a %s with headerId %d, not after the last (%d): ignored", a.name,
+                        kind, header_id, last)  # fmt: skip
+        return False
+
+    def _motion(self, a: _Agv, x: float, y: float, vx: float | None, vy: float | None) -> float:
+        """The speed of a reported motion (raises :class:`OutOfRangeError` for a position no floor
+        has or a speed beyond the vehicle's top speed, with a margin for measurement)."""
+        if not (abs(x) < MAX_COORDINATE and abs(y) < MAX_COORDINATE):
+            raise OutOfRangeError(f"a position of ({x:.3g}, {y:.3g}) m lies on no floor")
+        speed = math.hypot(vx or 0.0, vy or 0.0)
+        top = a.max_speed if a.max_speed is not None else self.control.setup.params.max_speed
+        if not speed <= 1.25 * top + 0.1:
+            raise OutOfRangeError(
+                f"a speed of {speed:.3g} m/s, beyond its top speed of {top:g} m/s"
+            )
+        return speed
 
     def _identify(
         self,
@@ -404,6 +537,9 @@ class Vda5050Fleet:
 
     def _connection(self, a: _Agv, c: Connection) -> None:
         self._outbox.extend(self.mapper.connection(self.now, c))
+        if c.connection_state == "ONLINE" and a.online is False:
+            self._forgive(a, "it reconnected")
+        a.online = c.connection_state == "ONLINE"
         if c.connection_state == "ONLINE" and a.headers is None and a.manufacturer is not None:
             # online, and no state heard yet (e.g. sent before the master subscribed: the
             # connection topic is retained, states are not): ask for one now rather than wait
@@ -423,7 +559,48 @@ class Vda5050Fleet:
         a.max_nodes = limits.order_nodes if limits is not None else None
         if a.sender is not None:
             a.sender.max_nodes = a.max_nodes
+        timing = f.protocol_limits.timing
+        interval = timing.default_state_interval if timing is not None else None
+        a.state_interval = min(interval, STATE_INTERVAL) if interval else STATE_INTERVAL
+        a.max_speed = f.physical_parameters.speed_max
+        self._fit(a, f)
+        self._forgive(a, "it sent a new factsheet")
         self._fleet_params()
+
+    def _fit(self, a: _Agv, f: Factsheet) -> None:
+        """Keep AGV ``a`` from the stations whose ``pick`` or ``drop`` it cannot do as its
+        factsheet says (no such action, or a parameter it requires that the station does
+        not give); an alarm says which and why."""
+        unfit: dict[str, str] = {}
+        for station, given in self._stations.items():
+            for kind in ("pick", "drop"):
+                why = _unable(f, kind, given)
+                if why is not None:
+                    unfit[station] = f"{why} (station {station!r})"
+                    break
+        self.control.keep_from(a.index, frozenset(unfit))
+        why = None
+        if unfit:
+            first = next(iter(unfit.values()))
+            more = f", and {len(unfit) - 1} more stations" if len(unfit) > 1 else ""
+            why = f"cannot serve {len(unfit)} of {len(self._stations)} stations: {first}{more}"
+        if why != a.unfit:
+            if why is not None:
+                log.error("%s %s; add the parameters to the stations in the scenario", a.name,
+                          why)  # fmt: skip
+                self._outbox.append(AlarmRaised(self.now, a.name, why))
+            elif a.unfit is not None:
+                self._outbox.append(AlarmCleared(self.now, a.name))
+            a.unfit = why
+
+    def _forgive(self, a: _Agv, why: str) -> None:
+        """Orders for AGV ``a`` again, if it was given up on (something changed: ``why``)."""
+        a.rejected_in_row = 0
+        if a.refusing is None:
+            return
+        log.info("%s: orders again (%s)", a.name, why)
+        a.refusing = None
+        self._outbox.append(FaultCleared(self.now, a.name))
 
     def _fleet_params(self) -> None:
         """The planner's speed and footprint from the factsheets: the slowest AGV's top speed,
@@ -453,10 +630,25 @@ class Vda5050Fleet:
         pos = s.agv_position
         if pos is None:
             raise ValueError("a state without a position: the master needs one")
-        x, y = control.grid(pos.x, pos.y)
+        charge = s.battery_state.battery_charge
+        if not 0.0 <= charge <= 100.0:
+            raise OutOfRangeError(f"a batteryCharge of {charge:.3g} %, not a share of 0 to 100")
         v = s.velocity  # the pose until a visualization (optional in VDA 5050) says more
-        a.pose = Pose(a.name, pos.x, pos.y, pos.theta,
-                      math.hypot(v.vx or 0.0, v.vy or 0.0) if v is not None else 0.0)  # fmt: skip
+        speed = self._motion(a, pos.x, pos.y, v.vx if v else None, v.vy if v else None)
+        if s.order_id and s.order_id not in a.order_ids:
+            self.figures.unknown_orders += 1
+            if s.order_id != a.unknown_order:
+                log.warning("%s reports order %r, which the master never sent it", a.name,
+                            s.order_id)  # fmt: skip
+            a.unknown_order = s.order_id
+        x, y = control.grid(pos.x, pos.y)
+        a.pose = Pose(a.name, pos.x, pos.y, pos.theta, speed)
+        if a.heard_at is not None:
+            a.gaps.append(self.now - a.heard_at)
+        a.heard_at, a.silent = self.now, False
+        if a.refusing is not None:  # shown where it is, sent nothing
+            self._outbox.extend(self.mapper.state(self.now, s))
+            return
         if a.lost:
             self._rejoin(a, s, x, y)
             if a.lost:
@@ -467,10 +659,15 @@ class Vda5050Fleet:
             sender.tick(self.now)
             if sender.rejected is not None:
                 self.figures.rejections += 1
+                a.rejected_in_row += 1
                 log.warning("%s rejected order %s: %s; planning it anew", a.name,
                             sender.track.order_id, sender.rejected)  # fmt: skip
+                if a.rejected_in_row >= REJECTIONS_IN_A_ROW:
+                    self._give_up(a, sender.rejected)
                 self._restart(a)
                 return
+            if sender.accepted:
+                a.rejected_in_row = 0
         done = self._done(a, s)
         problem = control.heard(i, x, y, done, s.battery_state.battery_charge / 100
                                 * control.params.battery_wh)  # fmt: skip
@@ -523,6 +720,17 @@ class Vda5050Fleet:
         if a.paused:
             self._instant(a.name, "startPause")
 
+    def _give_up(self, a: _Agv, why: str) -> None:
+        """No more orders for AGV ``a`` (it rejected :data:`REJECTIONS_IN_A_ROW` in a row)
+        until it reconnects or sends a new factsheet: a fault in the twin, and its mission,
+        if not picked up yet, goes to another vehicle (one it carries stays with it)."""
+        a.refusing = why
+        self.figures.given_up += 1
+        log.error("%s rejected %d orders in a row, the last with %s: no more orders to it "
+                  "until it reconnects or sends a new factsheet", a.name, a.rejected_in_row,
+                  why)  # fmt: skip
+        self._outbox.append(FaultRaised(self.now, a.name, f"rejects its orders: {why}"))
+
     def _restart(self, a: _Agv) -> None:
         a.lost = True
         a.sender = None
@@ -551,6 +759,7 @@ class Vda5050Fleet:
             assert a.headers is not None and a.manufacturer is not None
             a.orders += 1
             order_id = f"{a.name}-{a.orders}"
+            a.order_ids.add(order_id)
             start = Step(0, int(control.zone[i]))  # where it stands, before its base
             track = OrderTrack(order_id, self._zone(start.vertex))
             a.sender = OrderSender(
@@ -586,9 +795,19 @@ class Vda5050Fleet:
         if kind == "charge":
             return [Action(action_type="startCharging", action_id=action_id,
                            blocking_type="HARD")]  # fmt: skip
+        mission = self.control.by_id[step.dwell.mission]
+        station = mission.destination if kind == "drop" else mission.origin
+        values: dict[str, Value] = {**self._stations.get(station, {}),
+                                    "duration": step.dwell.seconds}  # fmt: skip
+        sheet = self._factsheets.get(a.name)
+        listed = sheet.protocol_features.agv_actions if sheet is not None else None
+        spec = next((x for x in listed or [] if x.action_type == kind), None)
+        if spec is not None and spec.action_parameters is not None:  # what it says it takes
+            keys = {p.key for p in spec.action_parameters}
+            values = {k: v for k, v in values.items() if k in keys}
         return [Action(action_type=kind, action_id=action_id, blocking_type="HARD",
-                       action_parameters=[ActionParameter(key="duration",
-                                                          value=step.dwell.seconds)])]  # fmt: skip
+                       action_parameters=[ActionParameter(key=k, value=v)
+                                          for k, v in values.items()])]  # fmt: skip
 
     def _instant(self, agv: str, kind: str) -> None:
         a = self._agv(agv)
@@ -650,6 +869,23 @@ def _why(exc: Exception) -> str:
     where = ".".join(str(p) for p in first["loc"]) or "the message"
     more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
     return f"{where}: {first['msg']}{more}"
+
+
+def _unable(f: Factsheet, kind: str, given: Mapping[str, Value]) -> str | None:
+    """Why a vehicle with factsheet ``f`` cannot do action ``kind`` on a node with the
+    parameters ``given`` (None: it can, or its factsheet lists no actions to go by). A
+    parameter is required unless the factsheet says ``isOptional``; the master gives
+    ``duration`` itself."""
+    listed = f.protocol_features.agv_actions
+    if not listed:
+        return None
+    spec = next((x for x in listed if x.action_type == kind), None)
+    if spec is None or "NODE" not in spec.action_scopes:
+        return f"its factsheet lists no {kind!r} action on nodes"
+    for p in spec.action_parameters or []:
+        if p.is_optional is not True and p.key not in given and p.key != "duration":
+            return f"its {kind} requires the parameter {p.key!r}, which is not given"
+    return None
 
 
 def _radius(f: Factsheet) -> float:

@@ -62,6 +62,8 @@ class OrderSender:
     last_node: str = ""
     rejected: str | None = None
     """Why the AGV rejected the order (its error's type and description), if it did."""
+    accepted: bool = False
+    """Whether the AGV's state has taken up the last message sent (it runs that update)."""
     traversed: list[str] = field(default_factory=list)
 
     def send(
@@ -79,7 +81,7 @@ class OrderSender:
                                      [self.centre(z) for z in path], released, self.map_id,
                                      self.max_nodes, actions, deviation)  # fmt: skip
         self.sent, self.sent_at, self.acknowledged = message, now, False
-        self.rejected = None
+        self.rejected, self.accepted = None, False
         self.client.publish(self.topic, message.encode(), "order")
         return message
 
@@ -91,7 +93,7 @@ class OrderSender:
             state.order_id == self.sent.order_id
             and state.order_update_id >= self.sent.order_update_id
         ):
-            self.acknowledged = True
+            self.acknowledged = self.accepted = True
         if state.last_node_id and state.last_node_id != self.last_node:
             self.last_node = state.last_node_id
             self.traversed.append(state.last_node_id)
