@@ -20,12 +20,13 @@ from agvtwin.twin.events import (
     FaultRaised,
     MapUpdated,
     MissionAssigned,
+    MissionFinished,
     StateReported,
 )
 from agvtwin.twin.history import History
 from agvtwin.twin.model import TwinSnapshot, replay
 from agvtwin.twin.runtime import recalculation_interval
-from agvtwin.twin.services import ReserveCharging
+from agvtwin.twin.services import Kpis, ReserveCharging
 from tests.conftest import write_ros_map, zones_image
 
 # Two corridors joined at both ends: from a to b the top one is 7 zones, the bottom one 11.
@@ -247,3 +248,30 @@ def test_a_scenarios_operator_that_repeats_an_action_stores_it_once(tmp_path) ->
     kinds = [type(e).__name__ for e in events if type(e).__name__.startswith("Zone")]
     assert kinds == ["ZoneBlocked", "ZoneUnblocked"]
     assert app.twin.summary()["operator"] == {"actions": 4}  # the script went on
+
+
+def test_the_kpis_of_a_resumed_run_cover_the_whole_run(tmp_path) -> None:
+    path = _scenario(tmp_path, twin={"sensor": None})
+    db = str(tmp_path / "twin.db")
+    _app(path, history=History(db)).twin.run(120.0)  # then the process dies
+    app = _app(path, history=History(db))
+    assert app.twin.resumed
+    app.run()
+    stored = list(History(db).events())
+    finished = [e for e in stored if isinstance(e, MissionFinished)]
+    assert [e for e in finished if e.t < 120.0] and [e for e in finished if e.t > 120.0]
+    assigned: dict[int, float] = {}
+    for e in stored:
+        if isinstance(e, MissionAssigned):
+            assigned.setdefault(e.mission, e.t)
+    k = app.twin.summary()["kpis"]
+    assert k["from_seconds"] <= 1.0 and k["to_seconds"] >= 239.0
+    assert k["missions_delivered"] == len(finished)
+    assert k["missions_delivered"] == sum(a.delivered for a in app.twin.snapshot.agvs.values())
+    hours = (k["to_seconds"] - k["from_seconds"]) / 3600.0
+    assert k["throughput_per_hour"] == pytest.approx(len(finished) / hours)
+    times = [e.t - assigned[e.mission] for e in finished]
+    assert k["mean_mission_seconds"] == pytest.approx(sum(times) / len(times))
+    kpis = next(s for s in app.twin.services if isinstance(s, Kpis))
+    assert sum(kpis.present.values()) == pytest.approx(2 * 240.0, abs=4.0)  # AGV-seconds
+    assert sum(kpis.seen.values()) == pytest.approx(2 * 240.0, abs=4.0)

@@ -15,6 +15,9 @@ from agvtwin.twin.events import (
     ChargingStopped,
     Event,
     FaultRaised,
+    MissionAssigned,
+    MissionFinished,
+    StateReported,
 )
 from agvtwin.twin.model import AgvTwin, TwinSnapshot, apply
 from agvtwin.twin.services import (
@@ -216,17 +219,58 @@ def test_deviation_is_the_distance_outside_the_zones_of_its_way() -> None:
     assert twin.snapshot.agvs["a"].fault.startswith("deviation")
 
 
+def _reports(t: float) -> list[Event]:
+    """Both AGVs of the KPI tests standing in zone (1, 1) and (1, 5) at time t."""
+    return [StateReported(t, "a", 1.5, -1.5, 0.0, 0.0, 900.0, 0.0, (1, 1)),
+            StateReported(t, "b", 5.5, -1.5, 0.0, 0.0, 900.0, 0.0, (1, 5))]  # fmt: skip
+
+
+def _kpi_events(t: float) -> list[Event]:
+    """What the KPI tests' twin records at second t: a's mission 1 from 0 s to 10 s."""
+    events = _reports(t)
+    if t == 0:
+        events.append(MissionAssigned(t, "a", 1))
+    if t == 10:
+        events.append(MissionFinished(t, "a", 1))
+    return events
+
+
 def test_kpis_count_missions_utilisation_and_congestion() -> None:
     kpis = Kpis()
-    twin = _twin(0.0, _agv("a", 900.0, mission=1), _agv("b", 900.0))
-    kpis.step(twin)
-    for t in range(1, 11):
-        a = _agv("a", 900.0, mission=1) if t < 10 else _agv("a", 900.0, delivered=1)
-        twin.snapshot = replace(twin.snapshot, t=float(t), agvs=MappingProxyType(
-            {"a": a, "b": _agv("b", 900.0)}))  # fmt: skip
+    twin = _twin(0.0)
+    for t in range(11):
+        events = _kpi_events(float(t))
+        twin.record(events)
+        kpis.observe(events)
         kpis.step(twin)
     s = kpis.summary()
     assert s["mean_mission_seconds"] == 10.0
     assert s["utilisation"] == {"a": 0.9, "b": 0.0}
     assert s["congested_zones"][0] == {"zone": [1, 1], "waiting_seconds": 9.0}
     assert s["throughput_per_hour"] == pytest.approx(360.0)
+    assert (s["from_seconds"], s["to_seconds"], s["missions_delivered"]) == (0.0, 10.0, 1)
+
+
+def test_kpis_of_a_resumed_twin_cover_its_history_too() -> None:
+    """The history (0 to 10 s) reaches the service through observe before its first step,
+    as a resumed twin gives it; the run goes on live to 20 s with a second mission."""
+    history = [e for t in range(11) for e in _kpi_events(float(t))]
+    kpis = Kpis()
+    kpis.observe(history)
+    twin = _twin(0.0)
+    twin.record(history)
+    for t in range(11, 21):
+        events = _reports(float(t))
+        if t == 12:
+            events.append(MissionAssigned(t, "b", 2))
+        if t == 18:
+            events.append(MissionFinished(t, "b", 2))
+        twin.record(events)
+        kpis.observe(events)
+        kpis.step(twin)
+    s = kpis.summary()
+    assert (s["from_seconds"], s["to_seconds"], s["missions_delivered"]) == (0.0, 20.0, 2)
+    assert s["throughput_per_hour"] == pytest.approx(2 / 20 * 3600)  # not 2 in 10 s
+    assert s["mean_mission_seconds"] == pytest.approx((10.0 + 6.0) / 2)
+    assert s["utilisation"] == {"a": 0.45, "b": 0.3}  # 9 s and 6 s of 20
+    assert sum(kpis.present.values()) == pytest.approx(2 * 20.0)  # both AGVs, all along

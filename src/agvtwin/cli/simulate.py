@@ -127,6 +127,9 @@ def simulate_command(
         wired.run(lambda t: update(int(t), f"{sim.metrics.missions_completed} missions done"))
     wall = time.perf_counter() - t0
     figures = report(sim, wall)
+    # the simulation's figures cover this run, from start_seconds on: its distance too (the
+    # odometers went on from the history's); twin.kpis covers the whole run
+    figures["distance_m"] = float(sim.state.odometer.sum() - sum(sim.setup.odometers or ()))
     summary = twin.summary()
     figures["map_updates"] = summary["map_updates"]
     figures["alarms"] = summary["monitor"]["alarms"]  # type: ignore[index]
@@ -151,7 +154,9 @@ def _print_summary(
     record: Path | None,
     rows: int,
 ) -> None:
-    table = Table(title=f"{name}: {f['sim_seconds']:.0f} s simulated", show_header=False,
+    start = float(f["start_seconds"])  # type: ignore[arg-type]
+    part = f", from {start:.0f} s on (continuing a history)" if start > 0 else ""
+    table = Table(title=f"{name}: {f['sim_seconds']:.0f} s simulated{part}", show_header=False,
                   title_justify="left")  # fmt: skip
     table.add_column(style="bold")
     table.add_column()
@@ -178,6 +183,13 @@ def _print_summary(
     )
     twin = f["twin"]
     assert isinstance(twin, dict)
+    if start > 0:  # the figures above are of this part; the twin's KPIs of the whole run
+        k = twin["kpis"]
+        table.add_row(
+            "whole run",
+            f"{k['missions_delivered']} missions delivered from {k['from_seconds']:.0f} s to "
+            f"{k['to_seconds']:.0f} s, {k['throughput_per_hour']:.1f} per hour (twin.kpis)",
+        )
     table.add_row(
         "map",
         f"{f['map_updates']} updates, {twin['replans']} AGVs replanned, slowest replan "

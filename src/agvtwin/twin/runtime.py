@@ -104,7 +104,9 @@ class Twin:
         params: the AGVs' parameters.
         services: the added-value services.
         sensor: the AGVs' range sensor (None: no map updates from scans).
-        history: where events are stored; a history with events is continued from.
+        history: where events are stored; a history with events is continued from (its
+            events are given to every service's ``observe`` first, so that they count from
+            the run's start).
         config: timing.
     """
 
@@ -122,8 +124,11 @@ class Twin:
         self.floor, self._adapter, self._chargers, self._params = floor, adapter, chargers, params
         self.services = list(services)
         self.sensor, self.history, self.config = sensor, history, config
-        self._snapshot = TwinSnapshot() if history is None else replay(history.events())
+        stored = [] if history is None else list(history.events())
+        self._snapshot = replay(stored)
         self.resumed = self._snapshot.events > 0
+        for service in self.services:  # they start afresh: tell them what the history holds
+            service.observe(stored)
         self._graph = floor.graph.blocked(
             [floor.graph.index(a, b) for a, b in self._snapshot.closed]
         )

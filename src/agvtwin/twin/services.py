@@ -28,9 +28,12 @@ from agvtwin.twin.events import (
     Event,
     FaultCleared,
     FaultRaised,
+    MissionAssigned,
+    MissionFinished,
+    TwinError,
     Zone,
 )
-from agvtwin.twin.model import AgvTwin, Status, TwinSnapshot
+from agvtwin.twin.model import AgvTwin, Status, TwinSnapshot, apply
 from agvtwin.twin.vehicles import VehicleAdapter
 
 log = logging.getLogger(__name__)
@@ -409,14 +412,22 @@ class FaultDetector:
 
 @dataclass
 class Kpis:
-    """Key figures: throughput, mission times, utilisation per AGV, congestion per zone.
+    """Key figures of the whole run: throughput, mission times, utilisation per AGV,
+    congestion per zone, and where the AGVs spent their time (the heat map).
 
-    Sampled every ``period`` seconds from the live model: an AGV is utilised while it has a
-    mission or charges; a zone is congested while an AGV with a mission stands in it."""
+    Missions are counted from the events: a mission's time runs from its first assignment to
+    its delivery (one withdrawn and given again counts from the first). The shares are
+    sampled every ``period`` seconds from the live model: an AGV is utilised while it has a
+    mission or charges; a zone is congested while an AGV with a mission stands in it. The
+    events that reach :meth:`observe` before the first :meth:`step` (a resumed twin's
+    history) are replayed and sampled as the live twin was, so that every figure of a
+    resumed run covers the whole run, from its first event, and not the part since the
+    resume alone."""
 
     period: float = 1.0
     name: str = "kpis"
-    started: dict[tuple[str, int], float] = field(default_factory=dict)
+    started: dict[int, float] = field(default_factory=dict)
+    """When each mission not yet delivered was first assigned."""
     durations: list[float] = field(default_factory=list)
     delivered: dict[str, int] = field(default_factory=dict)
     busy: dict[str, float] = field(default_factory=dict)
@@ -426,22 +437,52 @@ class Kpis:
     """AGV-seconds spent in each zone (the heat map)."""
     first: float | None = None
     last: float = 0.0
+    _past: TwinSnapshot | None = None
+    """The events observed before the first step, replayed (None: none, or live)."""
+    _due: float | None = None
+    """The next sample time of that replay."""
+    _live: bool = False
 
     def step(self, twin: TwinView) -> None:
-        """Take one sample."""
-        snap = twin.snapshot
-        now = snap.t
+        """Take one sample of the live model."""
+        self._live, self._past = True, None
+        self._sample(twin.snapshot, twin.snapshot.t)
+
+    def observe(self, events: list[Event]) -> None:
+        """Count missions assigned and delivered; before the first step, replay and sample."""
+        for e in events:
+            if isinstance(e, MissionAssigned):
+                self.started.setdefault(e.mission, e.t)
+            elif isinstance(e, MissionFinished):
+                self.delivered[e.agv] = self.delivered.get(e.agv, 0) + 1
+                begun = self.started.pop(e.mission, None)
+                if begun is not None:
+                    self.durations.append(e.t - begun)
+        if not self._live:
+            self._replay(events)
+
+    def _replay(self, events: list[Event]) -> None:
+        """Sample the model the events make at every ``period`` from the first event on, as
+        :meth:`step` would have (a sample at time t sees the events up to t)."""
+        snapshot = self._past if self._past is not None else TwinSnapshot()
+        for e in events:
+            if self._due is None:
+                self._due = e.t
+            while self._due < e.t:
+                self._sample(snapshot, self._due)
+                self._due += self.period
+            try:
+                snapshot = apply(snapshot, e)
+            except TwinError:  # cannot be: the twin applied it to the same model
+                log.warning("kpis: event %s left out of the replay", type(e).__name__)
+        self._past = snapshot
+
+    def _sample(self, snapshot: TwinSnapshot, now: float) -> None:
         dt = 0.0 if self.first is None else now - self.last
         if self.first is None:
             self.first = now
         self.last = now
-        for agv in snap.agvs.values():
-            if agv.mission is not None and (agv.id, agv.mission) not in self.started:
-                self.started[(agv.id, agv.mission)] = now
-            if agv.delivered > self.delivered.get(agv.id, 0):
-                for key in [k for k in self.started if k[0] == agv.id and k[1] != agv.mission]:
-                    self.durations.append(now - self.started.pop(key))
-                self.delivered[agv.id] = agv.delivered
+        for agv in snapshot.agvs.values():
             self.seen[agv.id] = self.seen.get(agv.id, 0.0) + dt
             if agv.status in (Status.BUSY, Status.CHARGING):
                 self.busy[agv.id] = self.busy.get(agv.id, 0.0) + dt
@@ -450,14 +491,16 @@ class Kpis:
             if agv.mission is not None and agv.speed < 0.01 and agv.zone is not None:
                 self.waiting[agv.zone] = self.waiting.get(agv.zone, 0.0) + dt
 
-    def observe(self, events: list[Event]) -> None:
-        """Nothing: the KPIs are sampled from snapshots."""
-
     def summary(self) -> dict[str, Any]:
-        """The figures (utilisation as shares; the ten most congested zones)."""
-        hours = max(self.last - (self.first or 0.0), 1e-9) / 3600.0
+        """The figures from ``from_seconds`` to ``to_seconds`` (the whole run so far):
+        utilisation as shares, the ten most congested zones."""
+        start = self.first if self.first is not None else self.last
+        hours = max(self.last - start, 1e-9) / 3600.0
         top = sorted(self.waiting.items(), key=lambda kv: -kv[1])[:10]
         return {
+            "from_seconds": start,
+            "to_seconds": self.last,
+            "missions_delivered": sum(self.delivered.values()),
             "throughput_per_hour": sum(self.delivered.values()) / hours,
             "mean_mission_seconds": float(np.mean(self.durations)) if self.durations else None,
             "utilisation": {
