@@ -40,6 +40,11 @@ class FakeFleet:
     held: dict[str, bool] = field(default_factory=dict)
     sent: list[tuple[str, str]] = field(default_factory=list)
     resolved: list[str] = field(default_factory=list)
+    now: float = 0.0
+    limits: dict[str, float] = field(default_factory=dict)
+
+    def silent_after(self, agv: str) -> float | None:
+        return self.limits.get(agv)
 
     def hold_back(self, agv: str, held: bool) -> None:
         self.held[agv] = held
@@ -178,6 +183,36 @@ def test_a_silent_agv_is_marked_faulty_and_well_again_when_it_reports() -> None:
     twin.snapshot = replace(twin.snapshot, t=11.0, agvs=MappingProxyType({"a": back}))
     detector.step(twin)
     assert twin.snapshot.agvs["a"].fault is None
+
+
+def test_the_monitor_clears_its_own_alarms_not_another_services() -> None:
+    monitor = ProgressMonitor(after=60.0)
+    twin = _twin(10.0, _agv("a", 900.0, alarm="cannot serve 2 of 9 stations"))
+    monitor.step(twin)
+    assert twin.snapshot.agvs["a"].alarm is not None and not twin.recorded
+
+
+def test_a_fleet_that_stops_reporting_falls_silent_by_the_clock_not_the_last_event() -> None:
+    detector = FaultDetector(silent_after=3.0)
+    twin = _twin(10.0, _agv("a", 900.0, seen=9.5), _agv("b", 900.0, zone=(1, 5), seen=10.0))
+    twin.adapter.now = 14.0  # the broker is down: no event since t = 10
+    detector.step(twin)
+    assert {e.agv for e in twin.recorded if isinstance(e, FaultRaised)} == {"a", "b"}
+
+
+def test_each_agv_is_silent_after_the_limit_its_adapter_gives_by_its_rhythm() -> None:
+    detector = FaultDetector(silent_after=3.0)
+    twin = _twin(20.0, _agv("a", 900.0, seen=0.0), _agv("b", 900.0, zone=(1, 5), seen=0.0))
+    twin.adapter.limits["a"] = 37.5  # it reports every 30 s
+    detector.step(twin)
+    assert [e.agv for e in twin.recorded if isinstance(e, FaultRaised)] == ["b"]
+
+
+def test_a_fault_raised_by_another_is_left_for_it_to_clear() -> None:
+    detector = FaultDetector(retry_after=30.0)
+    twin = _twin(100.0, _agv("a", 900.0, seen=100.0, fault="rejects its orders: orderError"))
+    detector.step(twin)
+    assert twin.snapshot.agvs["a"].fault is not None and not twin.recorded
 
 
 def test_an_agv_standing_with_its_way_released_is_stuck_but_not_one_waiting_for_it() -> None:

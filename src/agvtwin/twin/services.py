@@ -286,6 +286,8 @@ class ProgressMonitor:
     best: dict[str, tuple[Zone | None, int, float]] = field(default_factory=dict)
     alarms: int = 0
     resolved: int = 0
+    mine: set[str] = field(default_factory=set)
+    """The AGVs whose alarm this monitor raised (it clears those, not another's)."""
 
     def step(self, twin: TwinView) -> None:
         """Raise, resolve and clear alarms."""
@@ -301,12 +303,14 @@ class ProgressMonitor:
                 or agv.mission is None or agv.paused  # a paused AGV waits on purpose
             ):  # fmt: skip
                 self.best[agv.id] = (target, left, now)
-                if agv.alarm is not None:
+                if agv.alarm is not None and agv.id in self.mine:
                     events.append(AlarmCleared(now, agv.id))
+                    self.mine.discard(agv.id)
                     self.resolved += 1
                 continue
             if now - old[2] > self.after and agv.alarm is None:
                 events.append(AlarmRaised(now, agv.id, f"no progress for {now - old[2]:.0f} s"))
+                self.mine.add(agv.id)
                 self.alarms += 1
                 twin.adapter.resolve(agv.id)
         twin.record(events)
@@ -337,12 +341,16 @@ def deviation(agv: AgvTwin, graph: FloorGraph) -> float:
 
 @dataclass
 class FaultDetector:
-    """Marks an AGV faulty when it is silent (no state for ``silent_after`` seconds), stuck
-    (standing for ``stuck_after`` seconds with a mission while the next zone of its way is
-    released to it: it may drive on, and does not), or off its way by more than
-    ``tolerance`` metres. The twin plans the others round a faulty AGV (its zone is
-    closed). A silent AGV is well again when it reports; a stuck one gets its zone opened
-    after ``retry_after`` seconds to try again; a deviating one when it is back on its way.
+    """Marks an AGV faulty when it is silent (no state for ``silent_after`` seconds, or the
+    limit its adapter gives it by its own rhythm), stuck (standing for ``stuck_after``
+    seconds with a mission while the next zone of its way is released to it: it may drive
+    on, and does not), or off its way by more than ``tolerance`` metres. The twin plans the
+    others round a faulty AGV (its zone is closed). A silent AGV is well again when it
+    reports; a stuck one gets its zone opened after ``retry_after`` seconds to try again; a
+    deviating one when it is back on its way. Silence is judged against the fleet's clock,
+    not the last event: when nobody reports (a broker down), every AGV falls silent. Faults
+    raised by others (a vehicle's own fatal error, the master giving up on it) are theirs to
+    clear.
     """
 
     silent_after: float = 3.0
@@ -358,10 +366,13 @@ class FaultDetector:
     def step(self, twin: TwinView) -> None:
         """Raise and clear faults."""
         snap = twin.snapshot
-        now = snap.t
+        now = max(snap.t, twin.adapter.now)  # the clock goes on when no event comes
         events: list[Event] = []
         for agv in snap.agvs.values():
-            reason = self._reason(agv, now, twin.graph)
+            limit = twin.adapter.silent_after(agv.id)
+            reason = self._reason(
+                agv, now, twin.graph, self.silent_after if limit is None else limit
+            )
             if agv.fault is None and reason is not None:
                 events.append(FaultRaised(now, agv.id, reason))
                 self.raised[agv.id] = now
@@ -372,9 +383,9 @@ class FaultDetector:
                 self.still_since.pop(agv.id, None)
         twin.record(events)
 
-    def _reason(self, agv: AgvTwin, now: float, graph: FloorGraph) -> str | None:
+    def _reason(self, agv: AgvTwin, now: float, graph: FloorGraph, limit: float) -> str | None:
         quiet = now - agv.seen
-        if quiet > self.silent_after:
+        if quiet > limit:
             return f"silent: no state for {quiet:.0f} s"
         off = deviation(agv, graph)
         if off > self.tolerance:
@@ -392,12 +403,12 @@ class FaultDetector:
         return None
 
     def _well(self, agv: AgvTwin, now: float, reason: str | None) -> bool:
-        fault = agv.fault or ""
-        if fault.startswith("silent"):
-            return now - agv.seen <= self.silent_after
-        if fault.startswith("deviation"):
-            return reason is None or not reason.startswith("deviation")
-        return now - self.raised.get(agv.id, now) >= self.retry_after  # stuck: try again
+        kind = (agv.fault or "").split(":")[0]
+        if kind in ("silent", "deviation"):
+            return reason is None or not reason.startswith(kind)
+        if kind == "stuck":  # try again
+            return now - self.raised.get(agv.id, now) >= self.retry_after
+        return False  # not this detector's fault
 
     def summary(self) -> dict[str, Any]:
         """Faults raised, by kind."""
