@@ -23,7 +23,7 @@ from agvtwin.floor.model import FloorModel
 from agvtwin.maneuver.trajectory import heading_of
 from agvtwin.sim.engine import Setup, SimOptions, Simulation
 from agvtwin.sim.master import MasterControl
-from agvtwin.sim.scenario import Scenario, resolve
+from agvtwin.sim.scenario import Scenario, fleet_identities, resolve
 from agvtwin.twin.events import (
     AlarmCleared,
     ChargingStopped,
@@ -133,8 +133,9 @@ def build_fleet(
     interface: str = INTERFACE,
 ) -> App:
     """Wire the twin to a VDA 5050 fleet on ``broker``: the scenario gives the floor, the
-    stations, the missions and the fleet's size (its AGVs' serial numbers are ``agv-1``,
-    ``agv-2``, ...); the vehicles say where they are. The second layer runs in the master
+    stations, the missions and the fleet (the vehicles it lists by manufacturer and serial
+    number, else ``agv-1``, ``agv-2``, ... of the manufacturer heard first); the vehicles say
+    where they are. The second layer runs in the master
     (:class:`~agvtwin.sim.master.MasterControl`), the same planner and services as with the
     simulation; a history is stored, not continued from (the vehicles are where they are)."""
     if history is not None and any(True for _ in history.events()):
@@ -142,11 +143,12 @@ def build_fleet(
             f"{history.target}: the history holds a run already; a real fleet starts a new one "
             "(use a new database)"
         )
+    names, vehicles = fleet_identities(scenario.fleet, agvs)
     setup, options, floor = resolve(scenario, base, agvs, duration, seed, planner)
     control = MasterControl(setup, options)
-    names = [f"agv-{i + 1}" for i in range(control.n)]
     sites = {s.name: s.parameters for s in scenario.stations if s.kind != "charger"}
-    fleet = Vda5050Fleet(control, names, scenario.name, interface=interface, stations=sites)
+    fleet = Vda5050Fleet(control, names, scenario.name, interface=interface, stations=sites,
+                         vehicles=vehicles)  # fmt: skip
     client = Client(broker, f"agvtwin-master-{os.getpid()}", on_message=fleet.receive,
                     subscriptions=fleet.subscriptions())  # fmt: skip
     fleet.publisher = client

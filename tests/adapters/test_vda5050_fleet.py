@@ -49,10 +49,11 @@ class Floor:
 
     def publish(self, name: str, payload: bytes, kind: str) -> None:
         self.sent.append((name, payload))
-        serial = name.split("/")[-2]
-        if serial in self.off:
+        maker, serial = name.split("/")[-3:-1]
+        key, v = next((k, v) for k, v in self.vehicles.items()
+                      if (v.manufacturer, v.serial) == (maker, serial))  # fmt: skip
+        if key in self.off:
             return
-        v = self.vehicles[serial]
         if kind == "order":
             v.receive_order(Order.decode(payload))
         else:
@@ -61,16 +62,17 @@ class Floor:
 
     def say(self, v: Vehicle, kind: str) -> None:
         version = self.versions.get(v.serial, VERSION)
-        h = self.headers.setdefault(v.serial, Headers(version, "agvtwin", v.serial)).next(kind)
+        key = next(k for k, x in self.vehicles.items() if x is v)
+        h = self.headers.setdefault(key, Headers(version, v.manufacturer, v.serial)).next(kind)
         message = getattr(v, kind)(h)
-        self.fleet.receive(topic("uagv", "v2", "agvtwin", v.serial, kind), message.encode())
+        self.fleet.receive(topic("uagv", "v2", v.manufacturer, v.serial, kind), message.encode())
 
     def run(self, seconds: float) -> None:
         end = self.t + seconds
         while self.t < end - 1e-9:
             self.t += DT
             self.ticks += 1
-            on = [v for s, v in self.vehicles.items() if s not in self.off]
+            on = [v for k, v in self.vehicles.items() if k not in self.off]
             for v in on:
                 if v.step(DT) or self.ticks % self.every == 0:
                     self.say(v, "state")
@@ -97,17 +99,22 @@ def _floor(
     vehicles: list[Vehicle] | None = None,
     versions: dict[str, str] | None = None,
     parameters: dict[str, str] | None = None,
+    names: list[str] | None = None,
 ) -> Floor:
-    """The scenario's floor and fleet; ``parameters`` go with every station's pick and drop."""
+    """The scenario's floor and fleet; ``parameters`` go with every station's pick and drop;
+    ``names`` (default: serial numbers) are the vehicles' in the twin, each known by its
+    manufacturer and serial number from the start (else by the first heard)."""
     path = find_scenario(name)
     spec = load_scenario(path)
     setup, options, _ = resolve(spec, path.parent, duration=3600.0)
     vehicles = vehicles or fleet_from_scenario(path)
-    floor = Floor(None, {v.serial: v for v in vehicles}, versions=dict(versions or {}))  # type: ignore[arg-type]
+    keys = names or [v.serial for v in vehicles]
+    floor = Floor(None, dict(zip(keys, vehicles, strict=True)), versions=dict(versions or {}))  # type: ignore[arg-type]
     stations = {s.name: dict(parameters or {}) for s in spec.stations if s.kind != "charger"}
-    floor.fleet = Vda5050Fleet(MasterControl(setup, options), [v.serial for v in vehicles],
-                               spec.name, floor, clock=lambda: floor.t,
-                               stations=stations)  # fmt: skip
+    pairs = [(v.manufacturer, v.serial) for v in vehicles] if names else None
+    floor.fleet = Vda5050Fleet(MasterControl(setup, options), keys, spec.name, floor,
+                               clock=lambda: floor.t, stations=stations,
+                               vehicles=pairs)  # fmt: skip
     for v in vehicles:
         floor.say(v, "factsheet")
     return floor
@@ -180,6 +187,30 @@ def test_another_makers_vehicle_with_our_serial_and_a_state_for_another_change_n
                 and not e.connected]  # fmt: skip
     assert len(floor.delivered("agv-1")) > before  # agv-1 kept its work
     assert floor.fleet.figures.contradicting == 0
+
+
+def test_two_makers_vehicles_with_one_serial_number_are_two_agvs_in_the_twin():
+    vehicles = fleet_from_scenario(find_scenario("factory-twin"))
+    vehicles[0].manufacturer, vehicles[1].manufacturer = "acme", "bolt"
+    vehicles[1].serial = vehicles[0].serial  # both agv-1
+    names = ["acme:agv-1", "bolt:agv-1", *[v.serial for v in vehicles[2:]]]
+    floor = _floor(vehicles=vehicles, names=names)
+    floor.run(500.0)
+    assert floor.delivered("acme:agv-1") and floor.delivered("bolt:agv-1")
+    assert floor.fleet.identity("bolt:agv-1") == ("bolt", "agv-1")
+    for name, payload in floor.sent:  # each message goes to its vehicle, by maker and serial
+        maker, serial = name.split("/")[2:4]
+        message = json.loads(payload)
+        assert (message["manufacturer"], message["serialNumber"]) == (maker, serial)
+    assert {n.split("/")[2] for n, _ in floor.sent if "/agv-1/" in n} == {"acme", "bolt"}
+    assert floor.fleet.figures.refused == 0
+    # a third maker's agv-1 is no vehicle of the fleet: refused
+    stranger = Vehicle("agv-1", 1.0, 1.0, 0.0, "factory-twin", manufacturer="other")
+    h = Headers(VERSION, "other", "agv-1")
+    floor.fleet.receive(topic("uagv", "v2", "other", "agv-1", "state"),
+                        stranger.state(h.next("state")).encode())  # fmt: skip
+    floor.fleet.take_in()
+    assert floor.fleet.figures.refused == 1
 
 
 def test_a_vehicle_that_comes_online_unheard_is_asked_for_its_state():

@@ -8,6 +8,7 @@ import yaml
 from agvtwin.sim.scenario import (
     ScenarioError,
     find_scenario,
+    fleet_identities,
     load_scenario,
     resolve,
     shipped_scenarios,
@@ -51,6 +52,23 @@ def _write(tmp_path: Path, text: str) -> Path:
         ("missions: {per_hour: {a: {b: 1}}}", "unknown station(s): 'a' (missions.per_hour)"),
         ("- just a list", "a scenario is a YAML mapping"),
         ("fleet: {count: [", "not valid YAML"),
+        (
+            "fleet: {count: 3, vehicles: [{manufacturer: a, serial_number: b}]}",
+            "count is 3, but 1 vehicles are listed",
+        ),
+        (
+            "fleet: {vehicles: [{manufacturer: a, serial_number: b}, {manufacturer: a, "
+            "serial_number: b}]}",
+            "vehicles listed twice: a/b",
+        ),
+        (
+            "fleet: {vehicles: [{manufacturer: a/b, serial_number: c}]}",
+            "fleet.vehicles[0].manufacturer: String should match pattern",
+        ),
+        (
+            "stations: [{name: a, zone: [1, 1], parameters: {loadType: [1]}}]",
+            "stations[0].parameters.loadType",
+        ),
     ],
 )
 def test_a_bad_scenario_names_what_is_wrong_and_where(tmp_path, text, message) -> None:
@@ -100,3 +118,26 @@ def test_a_resized_fleet_takes_the_charges_in_turn() -> None:
     path = find_scenario("factory-twin")
     setup, _, _ = resolve(load_scenario(path), path.parent, agvs=10)
     assert setup.charges == [0.17, 0.16, 0.19, 0.18, 0.7, 0.8, 0.6, 0.9, 0.17, 0.16]
+
+
+def test_listed_vehicles_are_the_fleet_by_manufacturer_and_serial_number(tmp_path) -> None:
+    path = _write(
+        tmp_path,
+        """
+fleet:
+  vehicles:
+    - {manufacturer: acme, serial_number: SN-1}
+    - {manufacturer: bolt, serial_number: SN-1}
+    - {manufacturer: bolt, serial_number: SN-2, name: forklift-2}
+""",
+    )
+    fleet = load_scenario(path).fleet
+    names, pairs = fleet_identities(fleet)
+    assert fleet.count == 3 and names == ["acme:SN-1", "bolt:SN-1", "forklift-2"]
+    assert pairs == [("acme", "SN-1"), ("bolt", "SN-1"), ("bolt", "SN-2")]
+    with pytest.raises(ScenarioError, match="lists 3 vehicles"):
+        fleet_identities(fleet, count=5)
+    assert fleet_identities(load_scenario(_write(tmp_path, "fleet: {count: 2}")).fleet) == (
+        ["agv-1", "agv-2"],
+        [(None, "agv-1"), (None, "agv-2")],
+    )

@@ -49,6 +49,12 @@ def agv_sim_command(
             show_default=False,
         ),
     ] = None,
+    manufacturer: Annotated[
+        str,
+        typer.Option(
+            help="Their manufacturer (topics and headers), where the scenario lists none."
+        ),
+    ] = "agvtwin",
     at: Annotated[
         str | None,
         typer.Option(
@@ -69,7 +75,7 @@ def agv_sim_command(
         raise ParameterError(f"--count must be at least 1, got {count}")
     logging.basicConfig(level=logging.WARNING, format="agv-sim: %(message)s")
     target = fleet_broker(broker, username, password_file, tls, ca_file)
-    vehicles = fleet_from_scenario(find_scenario(scenario), count)
+    vehicles = fleet_from_scenario(find_scenario(scenario), count, manufacturer)
     if serials is not None:
         wanted = [x.strip() for x in serials.split(",") if x.strip()]
         known = {v.serial for v in vehicles}
@@ -89,9 +95,9 @@ def agv_sim_command(
     fleet = SimulatedFleet(target, vehicles, interface)
     fleet.start()
     console = make_console()
-    names = ", ".join(v.serial for v in vehicles)
+    names = ", ".join(f"{v.manufacturer}/{v.serial}" for v in vehicles)
     console.print(f"agv-sim: {len(vehicles)} AGVs ({names}) on {target}, topics "
-                  f"{interface}/v2/agvtwin/SERIAL/...  (Ctrl+C stops)")  # fmt: skip
+                  f"{interface}/v2/MANUFACTURER/SERIAL/...  (Ctrl+C stops)")  # fmt: skip
     signal.signal(signal.SIGTERM, lambda *_: fleet.halt())
     try:
         fleet.run(seconds)

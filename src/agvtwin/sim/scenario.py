@@ -111,16 +111,59 @@ class AgvSpec(_Strict):
 Share = Annotated[float, Field(ge=0, le=1)]
 
 
+NAME = r"^[A-Za-z0-9][A-Za-z0-9._:-]*$"
+"""What an AGV's name in the twin may be (it is part of the API's paths)."""
+TOPIC_LEVEL = r"^[^/$#+]+$"
+"""What a VDA 5050 topic level may be (no ``/``, ``$``, ``#`` or ``+``)."""
+
+
+class VehicleSpec(_Strict):
+    """One VDA 5050 vehicle of the fleet: its manufacturer and serial number, as its topics
+    and headers carry them, and its name in the twin (default: its serial number, or
+    ``MANUFACTURER:SERIAL`` when another vehicle has that serial number too)."""
+
+    manufacturer: Annotated[str, Field(pattern=TOPIC_LEVEL)]
+    serial_number: Annotated[str, Field(pattern=TOPIC_LEVEL)]
+    name: Annotated[str, Field(pattern=NAME)] | None = None
+
+
 class FleetSpec(_Strict):
     """The fleet: how many AGVs, where they start (zones or station names; default: spread
     over free zones that are not stations, by the seed), their heading, their batteries'
-    state of charge at the start (one share for all, or one per AGV) and parameters."""
+    state of charge at the start (one share for all, or one per AGV) and parameters. With
+    ``vehicles`` (VDA 5050: each vehicle's manufacturer and serial number) the fleet is
+    those, and ``count`` their number; else the master drives ``agv-1``, ``agv-2``, ...
+    of whichever manufacturer is heard first."""
 
     count: Annotated[int, Field(ge=1)] = 1
     starts: list[tuple[int, int] | str] | None = None
     heading: Literal["E", "S", "W", "N"] = "E"
     charge: Share | list[Share] = 1.0
     agv: AgvSpec = AgvSpec()
+    vehicles: Annotated[list[VehicleSpec], Field(min_length=1)] | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _count_the_vehicles(cls, data: Any) -> Any:
+        if isinstance(data, dict) and isinstance(data.get("vehicles"), list):
+            data = {"count": len(data["vehicles"]), **data}
+        return data
+
+    @model_validator(mode="after")
+    def _vehicles_are_the_fleet(self) -> FleetSpec:
+        if self.vehicles is None:
+            return self
+        if self.count != len(self.vehicles):
+            raise ValueError(f"count is {self.count}, but {len(self.vehicles)} vehicles are listed")
+        pairs = [(v.manufacturer, v.serial_number) for v in self.vehicles]
+        twice = sorted({f"{m}/{s}" for m, s in pairs if pairs.count((m, s)) > 1})
+        if twice:
+            raise ValueError(f"vehicles listed twice: {', '.join(twice)}")
+        names = vehicle_names(self.vehicles)
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise ValueError(f"vehicle names given twice: {', '.join(twice)}")
+        return self
 
     @model_validator(mode="after")
     def _starts_match(self) -> FleetSpec:
@@ -129,6 +172,37 @@ class FleetSpec(_Strict):
         if isinstance(self.charge, list) and len(self.charge) != self.count:
             raise ValueError(f"{len(self.charge)} charges given for {self.count} AGVs")
         return self
+
+
+def vehicle_names(vehicles: Sequence[VehicleSpec]) -> list[str]:
+    """The listed vehicles' names in the twin: each one's ``name``, else its serial number,
+    else (another has that serial number too) ``MANUFACTURER:SERIAL``."""
+    serials = [v.serial_number for v in vehicles]
+    return [
+        v.name or (v.serial_number if serials.count(v.serial_number) == 1
+                   else f"{v.manufacturer}:{v.serial_number}")
+        for v in vehicles
+    ]  # fmt: skip
+
+
+def fleet_identities(
+    fleet: FleetSpec, count: int | None = None
+) -> tuple[list[str], list[tuple[str | None, str]]]:
+    """The fleet's names in the twin and each AGV's manufacturer (None: the first heard) and
+    serial number; ``count`` overrides the scenario's number of AGVs where none are listed.
+
+    Raises:
+        ScenarioError: for a ``count`` other than the number of listed vehicles.
+    """
+    if fleet.vehicles is None:
+        n = fleet.count if count is None else count
+        names = [f"agv-{k + 1}" for k in range(n)]
+        return names, [(None, name) for name in names]
+    if count is not None and count != len(fleet.vehicles):
+        raise ScenarioError(f"the scenario lists {len(fleet.vehicles)} vehicles: the fleet is "
+                            f"those, not {count} AGVs")  # fmt: skip
+    names = vehicle_names(fleet.vehicles)
+    return names, [(v.manufacturer, v.serial_number) for v in fleet.vehicles]
 
 
 class PalletSpec(_Strict):

@@ -30,7 +30,7 @@ from agvtwin.adapters.vda5050.v2_1.order import Order
 from agvtwin.adapters.vda5050.v2_1.state import Error, Reference
 from agvtwin.adapters.vda5050.vehicle import Vehicle
 from agvtwin.maneuver.trajectory import yaw_of
-from agvtwin.sim.scenario import load_scenario, resolve
+from agvtwin.sim.scenario import fleet_identities, load_scenario, resolve
 
 log = logging.getLogger(__name__)
 
@@ -43,10 +43,15 @@ MAX_MESSAGE = 1_000_000
 """Bytes a message to a simulated AGV may have (its factsheet says so: ``msgLen``)."""
 
 
-def fleet_from_scenario(scenario: Path, count: int | None = None) -> list[Vehicle]:
+def fleet_from_scenario(
+    scenario: Path, count: int | None = None, manufacturer: str | None = None
+) -> list[Vehicle]:
     """Vehicles where the scenario's fleet starts (zone centres in map coordinates, headings,
-    charges), with its AGVs' physics; their map is the scenario's name."""
+    charges), with its AGVs' physics, the manufacturers and serial numbers it lists (else
+    ``agv-1``, ``agv-2``, ... of ``manufacturer``, default ``agvtwin``); their map is the
+    scenario's name."""
     spec = load_scenario(scenario)
+    _, identities = fleet_identities(spec.fleet, count)
     setup, _, floor = resolve(spec, scenario.parent, agvs=count)
     geometry = floor.graph.geometry
     chargers = []
@@ -60,8 +65,10 @@ def fleet_from_scenario(scenario: Path, count: int | None = None) -> list[Vehicl
     for k, ((a, b), heading) in enumerate(zip(setup.starts, setup.headings, strict=True)):
         x, y = geometry.centres(a, b)
         theta = math.remainder(float(yaw_of(heading)) + geometry.corner.yaw, 2 * math.pi)
-        vehicles.append(Vehicle(f"agv-{k + 1}", float(x), float(y), theta, spec.name,
-                                setup.params, float(charges[k]), chargers))  # fmt: skip
+        maker, serial = identities[k]
+        vehicles.append(Vehicle(serial, float(x), float(y), theta, spec.name, setup.params,
+                                float(charges[k]), chargers,
+                                manufacturer=maker or manufacturer or "agvtwin"))  # fmt: skip
     return vehicles
 
 

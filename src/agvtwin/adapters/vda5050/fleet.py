@@ -109,8 +109,12 @@ class _Agv:
     """What the master knows of one AGV beyond the control's plan."""
 
     name: str
+    """Its name in the twin."""
     index: int
+    serial: str
+    """Its serial number (with its manufacturer: the vehicle, in every topic and header)."""
     manufacturer: str | None = None
+    """Its manufacturer (None: the first heard with its serial number)."""
     version: str = VERSION
     """The protocol version the master writes to it (see :func:`spoken_version`)."""
     headers: Headers | None = None
@@ -182,7 +186,7 @@ class Vda5050Fleet:
 
     Args:
         control: the second layer (the scenario's floor, stations, missions).
-        names: the AGVs' serial numbers, in the control's order.
+        names: the AGVs' names in the twin, in the control's order.
         map_id: the map the nodes lie on (the vehicles' ``mapId``).
         publisher: where messages go (set later with :meth:`connect` for MQTT).
         interface: the topics' first level.
@@ -190,6 +194,8 @@ class Vda5050Fleet:
         clock: the wall clock (seconds; a test may run its own).
         wall: the time of day (seconds since the epoch: what state timestamps say).
         stations: the parameters each station's ``pick`` and ``drop`` carry (the scenario's).
+        vehicles: each AGV's manufacturer and serial number, in the control's order (default:
+            its name as serial number, and the first manufacturer heard with it).
     """
 
     def __init__(
@@ -203,6 +209,7 @@ class Vda5050Fleet:
         clock: Callable[[], float] = time.monotonic,
         wall: Callable[[], float] = time.time,
         stations: Mapping[str, Mapping[str, Value]] | None = None,
+        vehicles: Sequence[tuple[str | None, str]] | None = None,
     ) -> None:
         if len(names) != control.n:
             raise ParameterError(f"{len(names)} names for a fleet of {control.n} AGVs")
@@ -210,7 +217,16 @@ class Vda5050Fleet:
         self.publisher = publisher
         self.on_params = on_params
         self._names = list(names)
-        self.agvs = {name: _Agv(name, i) for i, name in enumerate(names)}
+        pairs = list(vehicles) if vehicles is not None else [(None, n) for n in names]
+        if len(pairs) != len(names) or len(set(pairs)) != len(pairs):
+            raise ParameterError("each AGV needs its own manufacturer and serial number")
+        self.agvs = {
+            name: _Agv(name, i, serial, maker)
+            for i, (name, (maker, serial)) in enumerate(zip(names, pairs, strict=True))
+        }
+        self._by_serial: dict[str, list[_Agv]] = {}
+        for a in self.agvs.values():
+            self._by_serial.setdefault(a.serial, []).append(a)
         self.mapper = StateMapper(control.geometry, control.params.battery_wh)
         self.figures = FleetFigures()
         self.inbox: queue.Queue[tuple[str, bytes]] = queue.Queue()
@@ -219,7 +235,7 @@ class Vda5050Fleet:
         self.lags: deque[float] = deque(maxlen=100_000)
         """Seconds from each state's timestamp to the twin taking it in (the latest)."""
         self._stamps: list[float] = []
-        self._shown: dict[str, bytes] = {}  # the latest visualization per AGV, not yet read
+        self._shown: dict[str, tuple[str, bytes]] = {}  # the latest visualization per AGV, unread
         self._wall = wall
         self._clock = clock
         self._start = clock() - control.t
@@ -237,8 +253,13 @@ class Vda5050Fleet:
 
     @property
     def names(self) -> Sequence[str]:
-        """The fleet's serial numbers."""
+        """The AGVs' names in the twin."""
         return self._names
+
+    def identity(self, agv: str) -> tuple[str | None, str]:
+        """AGV ``agv``'s manufacturer (None: none heard yet) and serial number."""
+        a = self._agv(agv)
+        return a.manufacturer, a.serial
 
     @property
     def now(self) -> float:
@@ -350,8 +371,9 @@ class Vda5050Fleet:
 
     def poses(self) -> list[Pose]:
         """Every AGV's pose as last reported (where it was planned to stand if never)."""
-        for serial in list(self._shown):
-            self._take(self.agvs[serial], "visualization", "", self._shown.pop(serial))
+        for name in list(self._shown):
+            manufacturer, payload = self._shown.pop(name)
+            self._take(self.agvs[name], "visualization", manufacturer, payload)
         out = []
         for name, a in self.agvs.items():
             if a.pose is None:
@@ -389,9 +411,10 @@ class Vda5050Fleet:
         """A message from the broker (the MQTT thread): queued for the twin, or (the poses of
         ``visualization``) kept until asked for."""
         if topic_name.endswith("/visualization"):
-            serial = topic_name.rsplit("/", 2)[-2]
-            if serial in self.agvs:
-                self._shown[serial] = payload
+            levels = topic_name.split("/")
+            a = self._find(levels[-3], levels[-2]) if len(levels) >= 5 else None
+            if a is not None:
+                self._shown[a.name] = (levels[-3], payload)
                 return
         self.inbox.put((topic_name, payload))
         self.arrived.set()
@@ -413,16 +436,28 @@ class Vda5050Fleet:
         levels = topic_name.split("/")
         kind = levels[-1]
         serial = levels[-2] if len(levels) >= 5 else ""
-        a = self.agvs.get(serial)
+        a = self._find(levels[-3], serial) if serial else None
         if a is None:
             self.figures.messages[kind] = self.figures.messages.get(kind, 0) + 1
             self.figures.unknown += 1
             if serial not in self._unknown:
                 self._unknown.add(serial)
-                log.warning("a %s message from %r, which is not in the fleet (%s): ignored",
-                            kind, serial, ", ".join(self._names))  # fmt: skip
+                log.warning("a %s message from %r of %r, which is not in the fleet (%s): "
+                            "ignored", kind, serial, levels[-3] if len(levels) >= 5 else "",
+                            ", ".join(a.serial for a in self.agvs.values()))  # fmt: skip
             return
         self._take(a, kind, levels[-3], payload)
+
+    def _find(self, manufacturer: str, serial: str) -> _Agv | None:
+        """The AGV a topic's manufacturer and serial number name: that pair's, else one with
+        this serial number whose manufacturer is not known yet, else any with this serial
+        number (its messages are refused: another manufacturer's), else None."""
+        candidates = self._by_serial.get(serial, [])
+        for a in candidates:
+            if a.manufacturer == manufacturer:
+                return a
+        unbound = [a for a in candidates if a.manufacturer is None]
+        return next(iter(unbound or candidates), None)
 
     def _take(self, a: _Agv, kind: str, manufacturer: str, payload: bytes) -> None:
         """Decode, check and use one message from AGV ``a`` (refused: counted and logged)."""
@@ -516,7 +551,7 @@ class Vda5050Fleet:
         """Check a message's header against its topic (raises ValueError: a message that
         speaks for another vehicle is refused), then take the vehicle's version from it."""
         for field_, said, topic_level in (("manufacturer", says_manufacturer, manufacturer),
-                                          ("serialNumber", says_serial, a.name)):  # fmt: skip
+                                          ("serialNumber", says_serial, a.serial)):  # fmt: skip
             if said is not None and said != topic_level:
                 raise ValueError(f"its header's {field_} is {said!r}, its topic's {topic_level!r}")
         if announced is not None:  # optional in a visualization
@@ -536,7 +571,7 @@ class Vda5050Fleet:
                 a.headers.version = version
 
     def _connection(self, a: _Agv, c: Connection) -> None:
-        self._outbox.extend(self.mapper.connection(self.now, c))
+        self._outbox.extend(self.mapper.connection(self.now, a.name, c))
         if c.connection_state == "ONLINE" and a.online is False:
             self._forgive(a, "it reconnected")
         a.online = c.connection_state == "ONLINE"
@@ -544,7 +579,7 @@ class Vda5050Fleet:
             # online, and no state heard yet (e.g. sent before the master subscribed: the
             # connection topic is retained, states are not): ask for one now rather than wait
             # up to the 30 s the specification allows between states
-            a.headers = Headers(a.version, a.manufacturer, a.name)
+            a.headers = Headers(a.version, a.manufacturer, a.serial)
             self._instant(a.name, "stateRequest")
         if c.connection_state != "ONLINE" and not a.lost:
             log.warning("%s is %s: planned round until it is heard again", a.name,
@@ -626,7 +661,7 @@ class Vda5050Fleet:
         sent = parse_timestamp(s.timestamp)  # a state whose time cannot be read: refused
         control, i = self.control, a.index
         if a.headers is None:
-            a.headers = Headers(a.version, manufacturer, a.name)
+            a.headers = Headers(a.version, manufacturer, a.serial)
         pos = s.agv_position
         if pos is None:
             raise ValueError("a state without a position: the master needs one")
@@ -647,7 +682,7 @@ class Vda5050Fleet:
             a.gaps.append(self.now - a.heard_at)
         a.heard_at, a.silent = self.now, False
         if a.refusing is not None:  # shown where it is, sent nothing
-            self._outbox.extend(self.mapper.state(self.now, s))
+            self._outbox.extend(self.mapper.state(self.now, a.name, s))
             return
         if a.lost:
             self._rejoin(a, s, x, y)
@@ -680,7 +715,7 @@ class Vda5050Fleet:
             a.problem = problem
             return
         a.problem = None
-        self._outbox.extend(self.mapper.state(self.now, s))
+        self._outbox.extend(self.mapper.state(self.now, a.name, s))
         self._stamps.append(sent.timestamp())
 
     def _done(self, a: _Agv, s: State) -> int:
@@ -764,7 +799,7 @@ class Vda5050Fleet:
             track = OrderTrack(order_id, self._zone(start.vertex))
             a.sender = OrderSender(
                 self.publisher or _NOWHERE,
-                topic(self.interface, MAJOR, a.manufacturer, a.name, "order"),
+                topic(self.interface, MAJOR, a.manufacturer, a.serial, "order"),
                 a.headers, track, self.map_id, self._centre, a.max_nodes,
             )  # fmt: skip
             a.stitch, new = start, base
@@ -815,10 +850,10 @@ class Vda5050Fleet:
             return  # never heard: nothing to tell it yet
         a.instant_ids += 1
         message = InstantActions(**a.headers.next("instantActions"), actions=[Action(
-            action_type=kind, action_id=f"{agv}-{kind}-{a.instant_ids}", blocking_type="NONE",
+            action_type=kind, action_id=f"{a.serial}-{kind}-{a.instant_ids}", blocking_type="NONE",
         )])  # fmt: skip
         (self.publisher or _NOWHERE).publish(
-            topic(self.interface, MAJOR, a.manufacturer, agv, "instantActions"),
+            topic(self.interface, MAJOR, a.manufacturer, a.serial, "instantActions"),
             message.encode(), "instantActions",
         )  # fmt: skip
 

@@ -2,11 +2,12 @@
 twin events (:mod:`agvtwin.twin.events`); the fleet (:mod:`~agvtwin.adapters.vda5050.fleet`)
 decodes and checks them, and hands them here as the twin takes them in.
 
-A state becomes a :class:`~agvtwin.twin.events.StateReported`: the AGV's serial number is its
-name in the twin, its position and heading (map coordinates), speed, charge (the battery's
-percentage of the AGVs' capacity), the distance it covered (summed from its positions: VDA
-5050 reports no odometer), the zone it is in, and how many nodes ahead are released to it. A
-FATAL error raises a fault, its end clears it; ``connection`` changes the twin's connection.
+A state becomes a :class:`~agvtwin.twin.events.StateReported` of the AGV (by its name in the
+twin, which the fleet gives): its position and heading (map coordinates), speed, charge (the
+battery's percentage of the AGVs' capacity), the distance it covered (summed from its
+positions: VDA 5050 reports no odometer), the zone it is in, and how many nodes ahead are
+released to it. A FATAL error raises a fault, its end clears it; ``connection`` changes the
+twin's connection.
 The events carry the time the twin takes them in (the fleet's clock).
 """
 
@@ -55,9 +56,8 @@ class StateMapper:
     battery_wh: float
     seen: dict[str, _Seen] = field(default_factory=dict)
 
-    def state(self, t: float, s: State) -> list[Event]:
-        """The events of a state message received at twin time ``t``."""
-        name = s.serial_number
+    def state(self, t: float, name: str, s: State) -> list[Event]:
+        """The events of AGV ``name``'s state message received at twin time ``t``."""
         pos = s.agv_position
         before = self.seen.get(name)
         x, y, theta = (pos.x, pos.y, pos.theta) if pos is not None else (
@@ -81,8 +81,8 @@ class StateMapper:
         before.fatal = bool(fatal)
         return out
 
-    def connection(self, t: float, c: Connection) -> list[Event]:
-        """The event of a connection message (only for AGVs the twin knows)."""
-        if c.serial_number not in self.seen:
+    def connection(self, t: float, name: str, c: Connection) -> list[Event]:
+        """The event of AGV ``name``'s connection message (once the twin knows it)."""
+        if name not in self.seen:
             return []
-        return [ConnectionChanged(t, c.serial_number, c.connection_state == "ONLINE")]
+        return [ConnectionChanged(t, name, c.connection_state == "ONLINE")]
