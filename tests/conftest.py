@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -40,3 +42,13 @@ def write_ros_map(
         f"negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n{extra}"
     )
     return yaml_path
+
+
+def strict_json(text: str) -> Any:
+    """``text`` parsed as JSON is defined: a bare ``NaN``, ``Infinity`` or ``-Infinity`` (what
+    Python's json writes for numbers that are not finite, and strict parsers refuse) fails."""
+
+    def refuse(word: str) -> Any:
+        raise AssertionError(f"{word} is not JSON: {text[:200]}")
+
+    return json.loads(text, parse_constant=refuse)

@@ -1,6 +1,7 @@
 """``agvtwin floor`` as a user runs it: figures on stdout, one-line errors with status 2."""
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -10,7 +11,8 @@ import pytest
 from PIL import Image
 
 from agvtwin.cli import main
-from tests.conftest import FREE, OCCUPIED, write_ros_map, zones_image
+from agvtwin.floor.model import FloorModel
+from tests.conftest import FREE, OCCUPIED, strict_json, write_ros_map, zones_image
 
 
 def run(
@@ -157,3 +159,15 @@ def test_the_installed_command_runs(tmp_path: Path) -> None:
         check=False,
     )
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
+def test_the_json_figures_and_export_hold_null_for_a_number_that_is_not_finite(
+    monkeypatch, capsys, tmp_path
+) -> None:
+    figures_of = FloorModel.summary
+    monkeypatch.setattr(FloorModel, "summary", lambda self: {**figures_of(self),
+                                                             "resolution": math.inf})  # fmt: skip
+    exported = tmp_path / "floor.json"
+    code, out, _ = run(monkeypatch, capsys, "floor", "--json", "--out", str(exported))
+    assert code == 0 and strict_json(out)["resolution"] is None
+    assert strict_json(exported.read_text())["summary"]["resolution"] is None

@@ -1,6 +1,7 @@
 """``agvtwin plan`` on the MovingAI benchmark: solution file, JSON header, errors."""
 
 import json
+import math
 import re
 
 import numpy as np
@@ -10,7 +11,7 @@ from agvtwin.planning import Instance, validate_plan
 from agvtwin.planning.scen import read_scen
 from agvtwin.planning.solution_io import read_solution_plan
 from tests.cli.test_floor_cli import run
-from tests.conftest import SHARED
+from tests.conftest import SHARED, strict_json
 
 MAP = SHARED / "benchmarks/movingai/maps/random-32-32-20.map"
 SCEN = SHARED / "benchmarks/movingai/scen/random-32-32-20-random-1.scen"
@@ -73,3 +74,13 @@ def test_plan_errors_are_one_line(monkeypatch, capsys, tmp_path) -> None:
     (tmp_path / "bad.scen").write_text("hello\n")
     code, _, err = run(monkeypatch, capsys, "plan", str(MAP), str(tmp_path / "bad.scen"))
     assert code == 2 and "not a MovingAI scenario" in err
+
+
+def test_the_json_header_holds_null_for_a_number_that_is_not_finite(monkeypatch, capsys) -> None:
+    import agvtwin.cli.plan as plan_cli
+
+    header_of = plan_cli.header
+    monkeypatch.setattr(plan_cli, "header", lambda *a: {**header_of(*a), "comp_time": math.inf})
+    code, text, _ = run(monkeypatch, capsys, "plan", str(MAP), str(SCEN), "-N", "5",
+                        "--time-limit", "1", "--json")  # fmt: skip
+    assert code == 0 and strict_json(text)["comp_time"] is None

@@ -1,8 +1,12 @@
 """``agvtwin simulate`` and ``agvtwin scenarios`` from the command line."""
 
 import json
+import math
 
+from agvtwin.twin.events import StateReported
+from agvtwin.twin.history import History
 from tests.cli.test_floor_cli import run
+from tests.conftest import strict_json
 
 
 def test_simulate_writes_the_figures_and_the_trajectories(monkeypatch, capsys, tmp_path) -> None:
@@ -105,3 +109,21 @@ def test_simulate_with_both_control_layers_in_the_twin_counts_the_trajectories_i
 def test_simulate_refuses_the_first_layer_without_the_second(monkeypatch, capsys) -> None:
     code, _, err = run(monkeypatch, capsys, "simulate", "--duration", "5", "--layers", "first")
     assert code == 2 and "second layer always runs in the twin" in err and "Traceback" not in err
+
+
+def test_the_figures_and_the_replay_hold_null_for_a_number_that_is_not_finite(
+    monkeypatch, capsys, tmp_path
+) -> None:
+    import agvtwin.cli.simulate as simulate
+
+    figures_of = simulate.report
+    monkeypatch.setattr(simulate, "report", lambda sim, wall: {**figures_of(sim, wall),
+                                                               "energy_wh": math.inf})  # fmt: skip
+    out = tmp_path / "m.json"
+    code, _, _ = run(monkeypatch, capsys, "simulate", "--duration", "5", "--agvs", "2",
+                     "--out", str(out))  # fmt: skip
+    assert code == 0 and strict_json(out.read_text())["energy_wh"] is None
+    db = tmp_path / "twin.db"
+    History(str(db)).append([StateReported(0.0, "agv-1", 1.0, 2.0, 0.0, 0.0, math.inf, 0.0)])
+    code, text, _ = run(monkeypatch, capsys, "replay", str(db), "--json")
+    assert code == 0 and strict_json(text)["agvs"]["agv-1"]["charge_wh"] is None

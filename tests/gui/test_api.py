@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import math
 import time
 
 import httpx
@@ -12,6 +13,8 @@ import pytest
 from websockets.sync.client import connect
 
 from agvtwin.gui.server import create_app
+from agvtwin.twin.events import StateReported
+from tests.conftest import strict_json
 from tests.gui.conftest import TOKEN, Served, serve, small_live, wait_for
 
 AUTH = {"Authorization": f"Bearer {TOKEN}"}
@@ -241,6 +244,28 @@ def test_the_stream_says_hello_then_sends_frames_with_deltas(served: Served) -> 
     assert sum("blocked" in f for f in frames) == 1  # sent again only when it changes
     times = [f["clock"]["t"] for f in frames]
     assert times[-1] > times[0]  # the twin runs on
+
+
+def test_the_api_and_the_stream_send_null_for_a_number_that_is_not_finite(served: Served) -> None:
+    source = served.source
+    with _client(served) as c:
+        agv = wait_for(lambda: c.get("/api/agvs").json())[0]["id"]
+        assert c.post("/api/clock", json={"paused": True}, headers=AUTH).status_code == 200
+        with source.lock:  # an infinite charge and speed got into the twin (defence in depth)
+            twin = source.twin
+            a = twin.snapshot.agvs[agv]
+            twin.record([StateReported(twin.snapshot.t, agv, a.x, a.y, a.yaw, math.inf,
+                                       math.inf, a.odometer_m, a.zone, a.released)])  # fmt: skip
+            twin.latencies.append(math.nan)
+        for path in ("/api/agvs", "/api/kpis", "/api/events", "/api/heatmap", "/api/clock"):
+            strict_json(c.get(path).text)
+        detail = strict_json(c.get(f"/api/agvs/{agv}").text)
+        assert (detail["charge_wh"], detail["speed"], detail["state_of_charge"]) == (None,) * 3
+        assert strict_json(c.get("/api/summary").text)["max_map_latency_seconds"] is None
+    with connect(served.url.replace("http", "ws") + "/api/stream") as ws:
+        assert strict_json(ws.recv(timeout=10))["type"] == "hello"
+        frame = strict_json(ws.recv(timeout=10))
+    assert frame["agvs"][source.names.index(agv)][4] is None  # its state of charge
 
 
 def test_a_replay_shows_the_history_and_refuses_actions(tmp_path) -> None:

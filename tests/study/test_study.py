@@ -5,6 +5,7 @@ study goes on, an interrupted study resumed without repeating a run, and the rep
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +17,7 @@ from agvtwin.study.execute import RESULTS, Progress, execute, read_results, writ
 from agvtwin.study.report import fleet_for, summarise, write_report
 from agvtwin.study.run import with_settings
 from agvtwin.study.spec import Run, StudyError, expand, load_study
+from tests.conftest import strict_json
 
 SMALL = {
     "name": "small",
@@ -122,6 +124,19 @@ def test_a_failed_run_is_recorded_and_the_study_goes_on(tmp_path: Path) -> None:
     failed = rows[runs[1].key]
     assert "has 3 charger(s)" in failed["error"] and "Traceback" in failed["trace"]
     assert rows[runs[0].key]["error"] is None
+
+
+def test_a_rows_number_that_is_not_finite_is_written_as_json_null(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import agvtwin.study.execute as study_execute
+
+    runs = _runs(tmp_path)[:1]
+    row = {"key": runs[0].key, "error": None, "mean_mission_seconds": math.inf, "soc": [math.nan]}
+    monkeypatch.setattr(study_execute, "_on_pool", lambda left, workers: iter([row]))
+    execute(runs, tmp_path / "out", workers=1)
+    (line,) = (tmp_path / "out" / RESULTS).read_text().splitlines()
+    assert strict_json(line) == {**row, "mean_mission_seconds": None, "soc": [None]}
 
 
 def test_an_interrupted_study_resumes_without_repeating_finished_runs(tmp_path: Path) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
@@ -15,7 +16,7 @@ from sqlalchemy import text
 from agvtwin.twin.events import MissionAssigned, StateReported, ZoneBlocked
 from agvtwin.twin.history import History, HistoryError, database_url
 from agvtwin.twin.model import replay
-from tests.conftest import ROOT
+from tests.conftest import ROOT, strict_json
 
 EVENTS = [
     StateReported(0.0, "a1", 1.0, 2.0, 0.0, 0.0, 900.0, 0.0, (1, 1)),
@@ -35,6 +36,24 @@ def test_events_come_back_in_order_from_a_sqlite_file_in_wal_mode(tmp_path: Path
     assert replay(h.events(until=2.0)).blocked == {(3, 3)}
     h.set_info(scenario="x", seed=3)
     assert h.info() == {"scenario": "x", "seed": 3}
+
+
+def test_a_number_that_is_not_finite_is_stored_as_json_null_and_reads_back_as_nan(
+    tmp_path: Path,
+) -> None:
+    h = History(str(tmp_path / "twin.db"))
+    h.append([StateReported(0.0, "a1", 1.0, 2.0, 0.0, math.nan, math.inf, 0.0, (1, 1))])
+    with h.engine.connect() as conn:
+        (body,) = conn.execute(text("SELECT body FROM twin_events")).one()
+    record = strict_json(body)
+    assert record["charge_wh"] is None and record["speed"] is None and record["x"] == 1.0
+    (back,) = h.events()
+    assert math.isnan(back.charge_wh) and math.isnan(back.speed) and back.zone == (1, 1)
+    assert math.isnan(replay([back]).agvs["a1"].charge_wh)  # the twin's types hold
+    h.set_info(battery_wh=math.inf)
+    with h.engine.connect() as conn:
+        (value,) = conn.execute(text("SELECT value FROM twin_info")).one()
+    assert strict_json(value) is None and h.info() == {"battery_wh": None}
 
 
 def test_a_history_in_a_missing_folder_is_refused_with_the_folder_named(tmp_path: Path) -> None:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import json
 from pathlib import Path
 from typing import Annotated
 
@@ -24,6 +23,7 @@ from agvtwin.planning import PLANNERS
 from agvtwin.planning.assign import ASSIGNERS
 from agvtwin.planning.lifelong import STEP_PLANNERS
 from agvtwin.planning.lorr import read_lorr
+from agvtwin.strict_json import dumps
 
 app = typer.Typer(
     help="Measure speed and quality on public maps and benchmarks (../shared by default, or "
@@ -52,7 +52,7 @@ def write_rows(path: Path, rows: list[dict[str, object]], meta: dict[str, object
             writer.writeheader()
             writer.writerows(rows)
     elif path.suffix.lower() == ".json":
-        path.write_text(json.dumps({"machine": meta, "results": rows}, indent=2) + "\n")
+        path.write_text(dumps({"machine": meta, "results": rows}, indent=2) + "\n")
     else:
         raise ExportError(f"{path}: benchmark results are written as .json or .csv")
 

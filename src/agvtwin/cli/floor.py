@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 from pathlib import Path
@@ -18,6 +17,7 @@ from agvtwin.floor.example import example_map_path
 from agvtwin.floor.export import write_floor
 from agvtwin.floor.model import FloorModel, FloorOptions, build_floor
 from agvtwin.floor.readers import read_map
+from agvtwin.strict_json import dumps
 
 
 def parse_origin(text: str | None) -> Pose | None:
@@ -136,7 +136,7 @@ def floor_command(
     for target in [*(out or []), *([png] if png else [])]:
         write_floor(model, target)
     if as_json:
-        print(json.dumps(model.summary()))
+        print(dumps(model.summary()))
     else:
         _print_summary(model, [*(out or []), *([png] if png else [])])
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
@@ -18,6 +17,7 @@ from agvtwin.planning.lifelong import STEP_PLANNERS
 from agvtwin.planning.lorr import read_lorr
 from agvtwin.planning.lorr_replay import replay
 from agvtwin.planning.lorr_run import run_lorr
+from agvtwin.strict_json import dumps
 
 
 def lorr_command(
@@ -97,7 +97,7 @@ def lorr_command(
         )
     checked = replay(instance, result)  # the independent validator: raises on any violation
     if out is not None:
-        out.write_text(json.dumps(result) + "\n")
+        out.write_text(dumps(result) + "\n")
     times = np.array(result["plannerTimes"]) if result["plannerTimes"] else np.zeros(1)
     table = Table(
         title=f"{instance.name}: {instance.team_size} AGVs, {instance.steps} steps, "

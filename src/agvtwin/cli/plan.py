@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
@@ -15,6 +14,7 @@ from agvtwin.floor.model import FloorOptions, load_floor
 from agvtwin.planning import PLANNERS, Instance, PlanOptions, plan
 from agvtwin.planning.scen import read_scen
 from agvtwin.planning.solution_io import header, write_solution
+from agvtwin.strict_json import dumps
 
 
 def plan_command(
@@ -86,7 +86,7 @@ def plan_command(
         write_solution(out, instance, result, map_path.name, seed)
     fields = header(instance, result, map_path.name, seed)
     if as_json:
-        print(json.dumps(fields))
+        print(dumps(fields))
         return
     table = Table(
         title=f"{planner} on {map_path.name} with {count} AGVs",

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict
 from pathlib import Path
 from typing import Annotated, Any
@@ -13,6 +12,7 @@ from rich.table import Table
 from agvtwin.cli.output import console as make_console
 from agvtwin.errors import ParameterError
 from agvtwin.physical.model import AgvParams
+from agvtwin.strict_json import dumps
 from agvtwin.twin.history import History, HistoryError, database_url
 from agvtwin.twin.model import TwinSnapshot, replay
 from agvtwin.twin.plots import charge_curves, draw_charge
@@ -54,7 +54,7 @@ def replay_command(
     finally:
         history.close()
     if as_json:
-        print(json.dumps(snapshot_record(snapshot), indent=1))
+        print(dumps(snapshot_record(snapshot), indent=1))
         return
     _print(snapshot, at, last)
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 from typing import Annotated
@@ -17,6 +16,7 @@ from agvtwin.errors import ParameterError
 from agvtwin.sim.engine import SIM_PLANNERS
 from agvtwin.sim.report import report, write_heatmap, write_record
 from agvtwin.sim.scenario import find_scenario, load_scenario, shipped_scenarios
+from agvtwin.strict_json import dumps
 from agvtwin.twin.history import History
 
 DEFAULT_SCENARIO = "example-factory"
@@ -135,7 +135,7 @@ def simulate_command(
     figures["alarms"] = summary["monitor"]["alarms"]  # type: ignore[index]
     figures["twin"] = summary
     if out is not None:
-        out.write_text(json.dumps(figures, indent=1) + "\n")
+        out.write_text(dumps(figures, indent=1) + "\n")
     rows = write_record(sim, str(record)) if record is not None else 0
     if heatmap is not None:
         write_heatmap(sim, str(heatmap), f"{spec.name}: {sim.n} AGVs, {sim.t:.0f} s")

@@ -13,7 +13,6 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,6 +28,7 @@ from agvtwin.errors import ExportError
 from agvtwin.floor.model import FloorModel
 from agvtwin.floor.movingai import format_movingai_map
 from agvtwin.floor.render import write_png
+from agvtwin.strict_json import dumps
 
 JSON_FORMAT = "agvtwin.floor/1"
 
@@ -100,7 +100,7 @@ def floor_json(model: FloorModel) -> dict[str, Any]:
 
 def write_json(model: FloorModel, path: Path) -> None:
     """The floor model as JSON."""
-    path.write_text(json.dumps(floor_json(model), separators=(",", ":")) + "\n")
+    path.write_text(dumps(floor_json(model), separators=(",", ":")) + "\n")
 
 
 def write_graphml(model: FloorModel, path: Path) -> None:

@@ -9,7 +9,9 @@ requests get a 4xx answer whose ``detail`` says what to do, and change nothing.
 The stream (``/api/stream``) sends a ``hello`` with the AGVs' names, then a ``frame`` every
 :data:`FRAME_SECONDS`: the clock and every AGV's pose and state; each AGV's planned path, the
 closed zones and the waiting strategy only when they changed since the last frame; new log
-lines; the KPIs twice a second.
+lines; the KPIs twice a second. Everything it sends is strict JSON (:mod:`agvtwin.strict_json`):
+a number in the twin that is not finite goes out as ``null``, never as a bare ``Infinity``
+that the page's parser would drop the frame for.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from agvtwin.errors import AgvtwinError, ParameterError
 from agvtwin.floor.render import render_floor
 from agvtwin.gui import view
 from agvtwin.gui.live import ReadOnlyError, Source, check_speed
+from agvtwin.strict_json import dumps
 
 FRAME_SECONDS = 0.1
 """Seconds between stream frames (10 Hz)."""
@@ -42,6 +45,14 @@ LOOPBACK = {"127.0.0.1", "::1", "localhost"}
 """Clients (and ``Host`` names) of this machine: they may view without the token."""
 LOG_LINES = 200
 """Log lines at most in one frame (a burst beyond it: the oldest are left out)."""
+
+
+class StrictJSONResponse(JSONResponse):
+    """Every answer of the API, as strict JSON (non-finite numbers as ``null``)."""
+
+    def render(self, content: Any) -> bytes:
+        """The body: :func:`~agvtwin.strict_json.dumps`, compact, in UTF-8."""
+        return dumps(content, ensure_ascii=False, separators=(",", ":")).encode("utf-8")
 
 
 class _Body(BaseModel):
@@ -75,6 +86,7 @@ def create_app(source: Source, token: str | None = None) -> FastAPI:
         title="agvtwin",
         summary="Watch and steer an AGV fleet through its digital twin.",
         version="0.1.0",
+        default_response_class=StrictJSONResponse,
     )
     picture = render_floor(source.floor, plain=True)
     buffer = io.BytesIO()
@@ -131,19 +143,19 @@ def create_app(source: Source, token: str | None = None) -> FastAPI:
     async def _malformed(request: Request, exc: RequestValidationError) -> JSONResponse:
         # where and what, without echoing the input (a NaN in it would not even be JSON)
         detail = [{"loc": list(e["loc"]), "msg": e["msg"], "type": e["type"]} for e in exc.errors()]
-        return JSONResponse({"detail": detail}, status_code=422)
+        return StrictJSONResponse({"detail": detail}, status_code=422)
 
     @app.exception_handler(ReadOnlyError)
     async def _read_only(request: Request, exc: ReadOnlyError) -> JSONResponse:
-        return JSONResponse({"detail": str(exc)}, status_code=409)
+        return StrictJSONResponse({"detail": str(exc)}, status_code=409)
 
     @app.exception_handler(ParameterError)
     async def _bad(request: Request, exc: ParameterError) -> JSONResponse:
-        return JSONResponse({"detail": str(exc)}, status_code=400)
+        return StrictJSONResponse({"detail": str(exc)}, status_code=400)
 
     @app.exception_handler(AgvtwinError)
     async def _refused(request: Request, exc: AgvtwinError) -> JSONResponse:
-        return JSONResponse({"detail": str(exc)}, status_code=409)
+        return StrictJSONResponse({"detail": str(exc)}, status_code=409)
 
     see = [Depends(viewer)]
     act = [Depends(operator)]
@@ -222,7 +234,7 @@ def create_app(source: Source, token: str | None = None) -> FastAPI:
     @app.get("/api/summary", dependencies=see, tags=["twin"])
     def get_summary() -> dict[str, Any]:
         """Everything the twin and its services measured so far."""
-        summary: dict[str, Any] = json.loads(json.dumps(source.summary(), default=str))
+        summary: dict[str, Any] = json.loads(dumps(source.summary(), default=str))
         return summary
 
     @app.get("/api/events", dependencies=see, tags=["twin"])
@@ -300,15 +312,15 @@ def create_app(source: Source, token: str | None = None) -> FastAPI:
             await ws.close(code=1008)
             return
         await ws.accept()
-        await ws.send_json({"type": "hello", "names": list(source.names), "states": view.STATES,
-                            "clock": source.clock()})  # fmt: skip
+        await ws.send_text(dumps({"type": "hello", "names": list(source.names),
+                                  "states": view.STATES, "clock": source.clock()}))  # fmt: skip
         state = _StreamState()
         loop = asyncio.get_running_loop()
         due = loop.time()
         try:
             while True:
                 frame = await asyncio.to_thread(_frame, source, state)
-                await ws.send_text(json.dumps(frame, separators=(",", ":")))
+                await ws.send_text(dumps(frame, separators=(",", ":")))
                 due = max(due + FRAME_SECONDS, loop.time())  # 10 Hz, however long a frame took
                 await asyncio.sleep(due - loop.time())
         except (WebSocketDisconnect, RuntimeError):

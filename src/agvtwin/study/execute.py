@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from agvtwin.errors import ParameterError
+from agvtwin.strict_json import dumps
 from agvtwin.study.run import run_safely
 from agvtwin.study.spec import Run
 
@@ -91,7 +92,7 @@ def execute(
             out.write("\n")
         rows = _on_dask(left, dask, workers) if dask is not None else _on_pool(left, workers)
         for row in rows:
-            out.write(json.dumps(row, separators=(",", ":")) + "\n")
+            out.write(dumps(row, separators=(",", ":")) + "\n")
             out.flush()
             state.done += 1
             state.failed += row["error"] is not None

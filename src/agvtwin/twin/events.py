@@ -4,11 +4,13 @@ The twin's state changes only through these (DESIGN.md: ``apply(snapshot, event)
 snapshot``), so that every change can be stored and the twin rebuilt as it was at any time.
 Each event carries the time ``t`` (seconds on the twin's clock) at which it happened.
 :func:`to_record` and :func:`from_record` turn events into plain dictionaries (for the
-history database) and back.
+history database) and back; a number that was not finite is stored as ``null`` (strict JSON,
+:mod:`agvtwin.strict_json`) and reads back as NaN, so that the event keeps its types.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
@@ -229,10 +231,13 @@ def from_record(record: dict[str, Any]) -> Event:
     if cls is None:
         raise TwinError(f"unknown event type {kind!r}; known: {', '.join(EVENT_TYPES)}")
     names = {f.name for f in fields(cls)}
+    numbers = {f.name for f in fields(cls) if f.type == "float"}
     given = set(record) - {"type"}
     if given - names:
         raise TwinError(f"{kind}: unexpected field(s) {', '.join(sorted(given - names))}")
-    values = {k: record[k] for k in given}
+    values: dict[str, Any] = {
+        k: math.nan if record[k] is None and k in numbers else record[k] for k in given
+    }
     try:
         for key in _ZONES & values.keys():
             if values[key] is not None:

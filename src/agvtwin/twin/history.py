@@ -37,6 +37,7 @@ from sqlalchemy.engine import Engine
 from sqlalchemy.exc import SQLAlchemyError
 
 from agvtwin.errors import AgvtwinError
+from agvtwin.strict_json import dumps
 from agvtwin.twin.events import Event, from_record, to_record
 
 _META = MetaData()
@@ -100,9 +101,7 @@ class History:
 
     def append(self, events: Iterable[Event]) -> int:
         """Store events (one transaction); returns how many."""
-        rows = [
-            {"t": e.t, "type": type(e).__name__, "body": json.dumps(to_record(e))} for e in events
-        ]
+        rows = [{"t": e.t, "type": type(e).__name__, "body": dumps(to_record(e))} for e in events]
         if rows:
             try:
                 with self.engine.begin() as conn:
@@ -155,7 +154,7 @@ class History:
             with self.engine.begin() as conn:
                 for key, value in values.items():
                     conn.execute(INFO.delete().where(INFO.c.key == key))
-                    conn.execute(insert(INFO), {"key": key, "value": json.dumps(value)})
+                    conn.execute(insert(INFO), {"key": key, "value": dumps(value)})
         except SQLAlchemyError as exc:
             raise HistoryError(f"{self.target}: cannot note the run ({_why(exc)})") from exc
 
