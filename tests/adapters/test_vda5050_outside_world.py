@@ -197,3 +197,21 @@ def test_values_out_of_range_stale_headers_and_unknown_orders_are_refused_or_cou
         if isinstance(e, StateReported):
             assert 0.0 <= e.charge_wh <= battery and math.isfinite(e.speed) and abs(e.x) < 1e3
     assert len(floor.delivered()) >= 3
+
+
+def test_a_2_0_vehicles_paused_action_is_read_as_2_0_says():
+    floor = _floor(versions={"agv-1": "2.0.0"})
+    floor.run(30.0)
+    v, headers = floor.vehicles["agv-1"], floor.headers["agv-1"]
+    message = json.loads(v.state(headers.next("state")).encode())
+    message["actionStates"] = [{"actionId": "a-1", "actionType": "pick", "actionStatus": "PAUSED"}]
+    floor.fleet.receive(topic("uagv", "v2", "agvtwin", "agv-1", "state"),
+                        json.dumps(message).encode())  # fmt: skip
+    floor.fleet.take_in()
+    assert floor.fleet.figures.refused == 0  # PAUSED is 2.0's (2.1 has no such status)
+    message["version"] = "2.1.0"
+    message["headerId"] += 1
+    floor.fleet.receive(topic("uagv", "v2", "agvtwin", "agv-1", "state"),
+                        json.dumps(message).encode())  # fmt: skip
+    floor.fleet.take_in()
+    assert floor.fleet.figures.refused == 1

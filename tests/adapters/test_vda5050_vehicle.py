@@ -128,6 +128,8 @@ def test_a_malformed_order_is_a_validation_error_and_an_accepted_one_ends_it() -
                                           *good.nodes[1:]]}),  # sequence ids do not count up
         good.model_copy(update={"nodes": [n.model_copy(update={"released": k != 1})
                                           for k, n in enumerate(good.nodes)]}),  # a gap
+        good.model_copy(update={"timestamp": "22.12.2026 09:00"}),  # not RFC 3339
+        good.model_copy(update={"timestamp": "2026-12-22T09:00:00"}),  # no offset
     ):  # fmt: skip
         v.receive_order(broken)
         assert _errors(v) == ["validationError"] and v.order_id == ""
@@ -146,3 +148,36 @@ def test_an_update_keeps_the_stitching_node_as_first_sent_and_turning_counts_as_
     _run(v, 6.0)  # at zone (1, 3) it turns on the spot to go south
     turning = [v.step(0.05) or v.state(h.next("state")).driving for _ in range(10)]
     assert any(turning)
+
+
+def test_a_cancel_while_driving_stops_on_the_next_node_and_runs_until_it_stands() -> None:
+    v, h = _vehicle(), Headers("2.1.0", "agvtwin", "agv-1")
+    v.receive_order(OrderTrack("o-1", PATH[0]).message(h.next("order"), PATH, CENTRES, 4, "floor"))
+    _run(v, 1.5)
+    assert v.v > 0.1 and v.last_node_id == "zone-1-1"
+    _instant(v, "cancelOrder")
+    assert v.actions["i-cancelOrder"].action_status == "RUNNING"
+    assert [n.node_id for n in v.nodes] == ["zone-1-2"]  # the next node, nothing after it
+    _run(v, 4.0)
+    assert v.last_node_id == "zone-1-2" and v.v == 0.0 and v.nodes == []
+    assert v.actions["i-cancelOrder"].action_status == "FINISHED"
+    assert abs(v.x - CENTRES[1][0]) < 0.1 and v.order_id == "o-1"  # the order id stays
+
+
+def test_an_edges_max_speed_holds_and_a_nodes_theta_is_turned_to_at_the_end() -> None:
+    v, h = _vehicle(), Headers("2.1.0", "agvtwin", "agv-1")
+    track = OrderTrack("o-1", PATH[0])
+    order = track.message(h.next("order"), PATH[:3], CENTRES[:3], 2, "floor")
+    last = order.nodes[-1]
+    order = order.model_copy(update={
+        "edges": [e.model_copy(update={"max_speed": 0.3}) for e in order.edges],
+        "nodes": [*order.nodes[:-1], last.model_copy(update={"node_position": last.node_position
+                  .model_copy(update={"theta": 1.5})})],
+    })  # fmt: skip
+    v.receive_order(order)
+    fastest = 0.0
+    for _ in range(round(12.0 / 0.05)):
+        v.step(0.05)
+        fastest = max(fastest, v.v)
+    assert 0.25 < fastest <= 0.3 + 1e-9
+    assert v.last_node_id == "zone-1-3" and abs(v.theta - 1.5) < 1e-6 and v.face is None

@@ -121,7 +121,7 @@ def test_a_silent_agv_is_marked_faulty_planned_around_and_well_again(tmp_path) -
     app.run()
     raised = [e for e in events if isinstance(e, FaultRaised)]
     assert [e.agv for e in raised] == ["agv-1"] and "silent" in raised[0].reason
-    assert 23.0 <= raised[0].t <= 25.0
+    assert 22.0 <= raised[0].t <= 24.0  # 3 s after its last state (before 20 s), by the clock
     cleared = [e for e in events if isinstance(e, FaultCleared)]
     assert cleared and 35.0 <= cleared[0].t <= 37.0
     assert any(closed_while_silent)  # its zone was closed to the others meanwhile

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from datetime import UTC, datetime
 from typing import Any, Self
 
@@ -49,6 +50,19 @@ def timestamp(when: datetime | None = None) -> str:
     return t.strftime("%Y-%m-%dT%H:%M:%S.") + f"{t.microsecond // 1000:03d}Z"
 
 
+TIMESTAMP = re.compile(r"\d{4}-\d{2}-\d{2}[Tt]\d{2}:\d{2}:\d{2}(\.\d+)?([Zz]|[+-]\d{2}:\d{2})")
+"""An RFC 3339 date-time (what the schemas' ``"format": "date-time"`` means; VDA 5050 writes
+``YYYY-MM-DDTHH:mm:ss.fffZ``)."""
+
+
 def parse_timestamp(text: str) -> datetime:
-    """A VDA 5050 timestamp as an aware datetime."""
-    return datetime.fromisoformat(text.replace("Z", "+00:00"))
+    """A VDA 5050 timestamp as an aware datetime.
+
+    Raises:
+        ValueError: for one that is not an RFC 3339 date-time with its offset.
+    """
+    if not TIMESTAMP.fullmatch(text):
+        raise ValueError(
+            f"timestamp {text!r} is not an RFC 3339 date-time (YYYY-MM-DDTHH:mm:ss.fffZ)"
+        )
+    return datetime.fromisoformat(text.upper().replace("Z", "+00:00"))

@@ -45,6 +45,8 @@ from agvtwin.adapters.vda5050.common import parse_timestamp
 from agvtwin.adapters.vda5050.listener import StateMapper
 from agvtwin.adapters.vda5050.master import OrderSender, Publisher
 from agvtwin.adapters.vda5050.orders import INTERFACE, Headers, OrderTrack, topic
+from agvtwin.adapters.vda5050.v2_0 import factsheet as v2_0_factsheet
+from agvtwin.adapters.vda5050.v2_0 import state as v2_0_state
 from agvtwin.adapters.vda5050.v2_1 import MAJOR, VERSION
 from agvtwin.adapters.vda5050.v2_1.connection import Connection
 from agvtwin.adapters.vda5050.v2_1.factsheet import Factsheet
@@ -470,7 +472,7 @@ class Vda5050Fleet:
                     "(a vehicle is its manufacturer and serial number)"
                 )
             if kind == "state":
-                s = State.decode(payload)
+                s = (v2_0_state.State if _says_2_0(payload) else State).decode(payload)
                 self._identify(a, manufacturer, s.version, s.manufacturer, s.serial_number)
                 if self._fresh(a, kind, s.header_id):
                     self._state(a, manufacturer, s)
@@ -482,7 +484,7 @@ class Vda5050Fleet:
                 self._fresh(a, kind, c.header_id)
                 self._connection(a, c)
             elif kind == "factsheet":
-                f = Factsheet.decode(payload)
+                f = (v2_0_factsheet.Factsheet if _says_2_0(payload) else Factsheet).decode(payload)
                 self._identify(a, manufacturer, f.version, f.manufacturer, f.serial_number)
                 if f.header_id is None or self._fresh(a, kind, f.header_id):
                     self._factsheet(a, f)
@@ -893,6 +895,16 @@ class Vda5050Fleet:
     def _centre(self, zone: Zone) -> tuple[float, float]:
         x, y = self.control.geometry.centres(zone[0], zone[1])
         return float(x), float(y)
+
+
+def _says_2_0(payload: bytes) -> bool:
+    """Whether a message's header says version 2.0 (its state and factsheet are read as 2.0
+    says: e.g. an action may be PAUSED, which 2.1 has not)."""
+    try:
+        message = json.loads(payload)
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        return False  # refused when decoded
+    return isinstance(message, dict) and str(message.get("version", "")).startswith("2.0")
 
 
 def _why(exc: Exception) -> str:

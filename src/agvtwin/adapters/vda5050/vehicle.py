@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from itertools import pairwise
 from typing import Literal
 
+from agvtwin.adapters.vda5050.common import parse_timestamp
 from agvtwin.adapters.vda5050.v2_1.factsheet import (
     AgvAction,
     AgvGeometry,
@@ -117,6 +118,10 @@ class Vehicle:
     """Seconds of load handling left."""
     handling: list[str] = field(default_factory=list)
     """The node actions running now (ids)."""
+    cancelling: str | None = None
+    """The ``cancelOrder`` running until it stands on the next node (its id)."""
+    face: float | None = None
+    """The heading the node it stands on asks for (its ``theta``), until it has turned."""
 
     # what arrives ---------------------------------------------------------------------------
 
@@ -177,11 +182,7 @@ class Vehicle:
                 if not self.nodes and not self.edges:
                     status, error = "FAILED", ("noOrderToCancel", "the vehicle has no order")
                 else:
-                    for s in self.actions.values():
-                        if s.action_status not in ("FINISHED", "FAILED"):
-                            s.action_status = "FAILED"
-                    self.nodes, self.edges = [], []
-                    self.handling, self.busy_until = [], 0.0
+                    status = self._cancel(a.action_id)
             elif a.action_type == "startCharging":
                 if self.v > 0.01 or not self._on_charger():
                     status, error = "FAILED", ("chargingError", "not standing on a charger")
@@ -218,10 +219,19 @@ class Vehicle:
             self.charge = min(1.0, self.charge + p.charging_w * dt / 3600.0 / p.battery_wh)
         used = p.idle_w * dt / 3600.0
         handled = self._handle(dt)
-        if target is None or self.paused or self.charging or self.charge <= 0 or self.handling:
+        stopped = target is None or self.paused or self.charging or self.charge <= 0
+        if stopped or self.handling:
             self.v = max(0.0, self.v - p.brake_deceleration * dt)
             self.omega = 0.0
+            if target is None and self.face is not None and self.v < 0.05 and not self.paused:
+                error = wrap(self.face - self.theta)  # turn to the node's theta
+                turn = math.copysign(min(abs(error), p.turn_rate * dt), error)
+                self.theta = wrap(self.theta + turn)
+                self.omega = turn / dt
+                if abs(error - turn) < 1e-6:
+                    self.face, self.omega = None, 0.0
         else:
+            assert target is not None  # not stopped
             tx, ty = target
             heading = math.atan2(ty - self.y, tx - self.x)
             error = wrap(heading - self.theta)
@@ -235,7 +245,9 @@ class Vehicle:
                 self.omega = 0.0
                 room = self._stop_distance()
                 braking = math.sqrt(max(0.0, 2 * p.brake_deceleration * 0.8 * room))
-                allowed = min(p.max_speed, max(braking, CREEP))  # the step ends on the node
+                limit = self.edges[0].max_speed if self.edges else None  # the edge it is on
+                top = min(p.max_speed, limit) if limit else p.max_speed
+                allowed = min(top, max(braking, CREEP))  # the step ends on the node
                 if self.v < allowed:
                     self.v = min(allowed, self.v + p.acceleration * dt)
                 else:
@@ -248,6 +260,9 @@ class Vehicle:
             used += p.wh_per_m * step
         self.charge = max(0.0, self.charge - used / p.battery_wh)
         event = self._traverse()
+        if self.cancelling is not None and not self.nodes and self.v <= 0.01:
+            self.actions[self.cancelling].action_status = "FINISHED"  # it stands: cancelled
+            self.cancelling, event = None, True
         return event or handled or (self.v > 0.01) != was_driving
 
     # what is sent ---------------------------------------------------------------------------
@@ -339,6 +354,21 @@ class Vehicle:
         running = any(s.action_status not in ("FINISHED", "FAILED") for s in self.actions.values())
         return bool(self.nodes) or running
 
+    def _cancel(self, action_id: str) -> Literal["RUNNING", "FINISHED"]:
+        """Cancel the order (section 6.6.4.1): its actions fail, and it stops on the next
+        node if it drives to one (the cancel is RUNNING until it stands), else at once."""
+        for s in self.actions.values():
+            if s.action_status not in ("FINISHED", "FAILED"):
+                s.action_status = "FAILED"
+        self.handling, self.busy_until = [], 0.0
+        if self.v > 0.01 and self.nodes and self.nodes[0].released:
+            self.nodes = [self.nodes[0].model_copy(update={"actions": []})]
+            self.edges = [e.model_copy(update={"actions": []}) for e in self.edges[:1]]
+            self.cancelling = action_id
+            return "RUNNING"
+        self.nodes, self.edges = [], []
+        return "FINISHED"
+
     def _near(self, node: Node) -> bool:
         pos = node.node_position
         assert pos is not None  # checked in _unusable
@@ -415,6 +445,7 @@ class Vehicle:
             self.nodes.pop(0)
             self.edges = [e for e in self.edges if e.sequence_id > n.sequence_id]
             self.last_node_id, self.last_node_sequence_id = n.node_id, n.sequence_id
+            self.face = pos.theta
             for a in n.actions:
                 self._start(a)
             changed = True
@@ -491,6 +522,10 @@ def _malformed(order: Order) -> str | None:
     """What makes an order malformed (a ``validationError``), if anything: no nodes, edges
     that do not join its nodes one after the other, sequence ids that do not count up by one
     from node to edge to node, or a released part that is not one piece from the start."""
+    try:
+        parse_timestamp(order.timestamp)
+    except ValueError as exc:
+        return str(exc)
     nodes, edges = order.nodes, order.edges
     if not nodes:
         return "an order needs at least one node"
