@@ -332,3 +332,86 @@ def test_a_run_that_crashed_says_so_and_refuses_to_go_on(served: Served, monkeyp
         r = c.post("/api/clock", json={"paused": False}, headers=AUTH)
         assert r.status_code == 409 and "restart" in r.json()["detail"]
         assert c.get("/api/clock").json()["paused"] is True
+
+
+def _drive(floor, twin, seconds: float) -> None:
+    """Run the in-process VDA 5050 vehicles of ``floor`` with ``twin`` over their master, as
+    the live run does: a twin step every other tick, the states taken in between."""
+    from tests.adapters.test_vda5050_fleet import DT
+
+    end = floor.t + seconds
+    while floor.t < end - 1e-9:
+        floor.t += DT
+        floor.ticks += 1
+        for v in floor.vehicles.values():
+            if v.step(DT) or floor.ticks % floor.every == 0:
+                floor.say(v, "state")
+        twin.step() if floor.ticks % 2 == 0 else twin.take_in()
+
+
+def test_the_api_the_stream_and_a_replay_show_each_vda5050_vehicles_maker_and_serial(
+    tmp_path, monkeypatch, capsys
+) -> None:
+    from agvtwin.adapters.vda5050.agv_sim import fleet_from_scenario
+    from agvtwin.app import App
+    from agvtwin.gui.live import LiveRun
+    from agvtwin.gui.replay import replay_run
+    from agvtwin.sim.scenario import find_scenario, load_scenario, resolve
+    from agvtwin.twin.history import History
+    from agvtwin.twin.runtime import Twin, TwinConfig
+    from tests.adapters.test_vda5050_fleet import _floor
+    from tests.cli.test_floor_cli import run
+
+    path = find_scenario("factory-twin")
+    vehicles = fleet_from_scenario(path, manufacturer="ACME")
+    for k, v in enumerate(vehicles):
+        v.serial = f"SN-{40 + k}"
+    vehicles[1].manufacturer = "Bolt"
+    names = [f"agv-{k + 1}" for k in range(len(vehicles))]  # the twin's readable names
+    floor = _floor(vehicles=vehicles, names=names)
+    spec = load_scenario(path)
+    setup, options, model = resolve(spec, path.parent, duration=3600.0)
+    db = str(tmp_path / "twin.db")
+    history = History(db)
+    chargers = {s.name: setup.stations[s.name] for s in spec.stations if s.kind == "charger"}
+    twin = Twin(model, floor.fleet, chargers, setup.params, (), None, history, TwinConfig(0.1, 2.0))
+    live = LiveRun(App(spec, model, setup, None, floor.fleet, twin, options))
+    _drive(floor, twin, 3.0)
+    history.close()
+    live.paused = True  # served as it is now: the test drove it
+    served = serve(live)
+    s = next(served)
+    try:
+        with _client(s) as c:
+            agvs = {a["id"]: a for a in c.get("/api/agvs").json()}
+            assert set(agvs) == set(names)
+            agv_1 = agvs["agv-1"]
+            assert (agv_1["manufacturer"], agv_1["serial_number"]) == ("ACME", "SN-40")
+            one = c.get("/api/agvs/agv-2").json()
+            assert (one["manufacturer"], one["serial_number"], one["vehicle"]) == (
+                "Bolt", "SN-41", "Bolt / SN-41")  # fmt: skip
+            lines = [e["text"] for e in c.get("/api/events").json()
+                     if e["type"] == "VehicleIdentified"]  # fmt: skip
+            assert "agv-1 is ACME / SN-40" in lines
+        with connect(s.url.replace("http", "ws") + "/api/stream") as ws:
+            assert json.loads(ws.recv(timeout=10))["type"] == "hello"
+            frame = json.loads(ws.recv(timeout=10))
+        assert frame["vehicles"]["agv-2"] == "Bolt / SN-41"  # the page's tooltips
+    finally:
+        next(served, None)
+    # the history keeps who each AGV was: the page over a replay, and agvtwin replay, show it
+    replay = replay_run(db, "factory-twin")
+    replay.seek(replay.end_t)
+    served = serve(replay)  # type: ignore[arg-type]
+    s = next(served)
+    try:
+        with _client(s) as c:
+            assert c.get("/api/agvs/agv-2").json()["vehicle"] == "Bolt / SN-41"
+    finally:
+        next(served, None)
+    code, text, _ = run(monkeypatch, capsys, "replay", db, "--json")
+    assert code == 0
+    agv = json.loads(text)["agvs"]["agv-1"]
+    assert (agv["manufacturer"], agv["serial_number"]) == ("ACME", "SN-40")
+    code, text, _ = run(monkeypatch, capsys, "replay", db)
+    assert code == 0 and "ACME /" in text and "SN-40" in text  # its table (wrapped at 120)

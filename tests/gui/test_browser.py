@@ -119,14 +119,21 @@ def test_a_mission_added_in_the_page_is_carried_out(page, served: Served) -> Non
     )
 
 
-def test_clicking_an_agv_shows_its_details_and_pauses_it(page, served: Served) -> None:
+def test_an_agv_shows_who_it_is_and_clicking_it_shows_its_details_and_pauses_it(
+    page, served: Served
+) -> None:
     page.click("#pause")
     page.wait_for_function("window.agvtwin.state.clock.paused === true")
     page.wait_for_timeout(300)
     x, y = page.evaluate("window.agvtwin.agvScreen('agv-2')")
+    page.mouse.move(x, y)  # over an AGV: who it is, its manufacturer and serial number
+    page.wait_for_function("document.getElementById('floor').title === 'agv-2 — agvtwin / agv-2'")
     page.mouse.click(x, y)
     page.wait_for_selector("#details:not([hidden])")
     assert page.inner_text("#details-name") == "agv-2"
+    page.wait_for_function(
+        "document.getElementById('details-list').textContent.includes('agvtwin / agv-2')"
+    )
     page.click("#agv-pause")
     c = httpx.Client(base_url=served.url, timeout=10)
     wait_for(lambda: c.get("/api/agvs/agv-2").json()["status"] == "paused", 10)

@@ -45,6 +45,18 @@ def test_the_log_leaves_out_state_reports_and_names_what_happened() -> None:
     assert line is not None and line["seq"] == 7 and "[4, 5] blocked" in line["text"]
 
 
+def test_the_page_says_who_a_vehicle_is_by_its_manufacturer_and_serial_number() -> None:
+    from agvtwin.twin.events import VehicleIdentified
+
+    detail = view.agv_detail(AgvTwin("agv-1", manufacturer="ACME", serial_number="SN-42"), 100.0)
+    assert (detail["manufacturer"], detail["serial_number"]) == ("ACME", "SN-42")
+    assert detail["vehicle"] == "ACME / SN-42"
+    line = view.event_line(4, VehicleIdentified(1.0, "agv-1", "ACME", "SN-42"))
+    assert line is not None and line["text"] == "agv-1 is ACME / SN-42"
+    assert "manufacturer not heard yet" in view.vehicle_label(None, "SN-42")
+    assert view.agv_detail(AgvTwin("agv-2"), 100.0)["vehicle"] == "not identified yet"
+
+
 def test_the_paper_planner_shows_its_waiting_zones_and_collision_areas() -> None:
     layout = ["#.#######", "........."]  # head-on in a corridor: one must wait for the other
     stations = {"west": (1, 0), "east": (1, 8)}

@@ -12,6 +12,7 @@ from agvtwin.twin.events import (
     PathPlanned,
     StateReported,
     TwinError,
+    VehicleIdentified,
     ZoneBlocked,
     ZoneUnblocked,
     from_record,
@@ -96,8 +97,22 @@ def test_a_charger_takes_one_agv_at_a_time() -> None:
         apply(s, ChargingStarted(22.0, "a2", "c9"))
 
 
+def test_an_agv_is_known_by_its_manufacturer_and_serial_number_once_identified() -> None:
+    s = replay(EVENTS, until=7.0)
+    assert (s.agvs["a1"].manufacturer, s.agvs["a1"].serial_number) == (None, None)
+    s = apply(s, VehicleIdentified(7.5, "a1", None, "SN-42"))  # its manufacturer not heard yet
+    assert (s.agvs["a1"].manufacturer, s.agvs["a1"].serial_number) == (None, "SN-42")
+    s = apply(s, VehicleIdentified(8.0, "a1", "ACME", "SN-42"))
+    s = apply(s, _report(9.0))  # a state report keeps who it is
+    assert (s.agvs["a1"].manufacturer, s.agvs["a1"].serial_number) == ("ACME", "SN-42")
+    with pytest.raises(TwinError, match="unknown AGV 'ghost'"):
+        apply(s, VehicleIdentified(9.5, "ghost", "ACME", "SN-1"))
+
+
 def test_every_event_survives_a_record_round_trip() -> None:
-    for event in [*EVENTS, FaultRaised(1.0, "a1", "lost")]:
+    identified = [VehicleIdentified(1.0, "a1", "ACME", "SN-42"),
+                  VehicleIdentified(1.0, "a1", None, "SN-42")]  # fmt: skip
+    for event in [*EVENTS, FaultRaised(1.0, "a1", "lost"), *identified]:
         assert from_record(to_record(event)) == event
 
 

@@ -22,6 +22,7 @@ from agvtwin.twin.events import (
     MissionAssigned,
     MissionFinished,
     StateReported,
+    VehicleIdentified,
 )
 from agvtwin.twin.history import History
 from agvtwin.twin.model import TwinSnapshot, replay
@@ -275,3 +276,36 @@ def test_the_kpis_of_a_resumed_run_cover_the_whole_run(tmp_path) -> None:
     kpis = next(s for s in app.twin.services if isinstance(s, Kpis))
     assert sum(kpis.present.values()) == pytest.approx(2 * 240.0, abs=4.0)  # AGV-seconds
     assert sum(kpis.seen.values()) == pytest.approx(2 * 240.0, abs=4.0)
+
+
+def test_each_agv_is_identified_once_and_a_resumed_twin_keeps_who_it_is(tmp_path) -> None:
+    path = _scenario(tmp_path, twin={"sensor": None})
+    db = str(tmp_path / "twin.db")
+    _app(path, history=History(db)).twin.run(20.0)
+    app = _app(path, history=History(db), duration=40.0)
+    app.run()
+    stored = list(History(db).events())
+    identified = [(e.agv, e.manufacturer, e.serial_number) for e in stored
+                  if isinstance(e, VehicleIdentified)]  # fmt: skip
+    # the simulated AGVs are agvtwin's, their names their serial numbers, as agv-sim's are
+    assert identified == [("agv-1", "agvtwin", "agv-1"), ("agv-2", "agvtwin", "agv-2")]
+    assert all(e.t < 20.0 for e in stored if isinstance(e, VehicleIdentified))
+    agv = replay(stored).agvs["agv-2"]
+    assert (agv.manufacturer, agv.serial_number) == ("agvtwin", "agv-2")
+
+
+def test_a_manufacturer_heard_later_is_recorded_when_the_twin_learns_it(tmp_path) -> None:
+    app = _app(_scenario(tmp_path, twin={"sensor": None}), duration=60.0)
+    makers: dict[str, str] = {}
+    app.adapter.identity = lambda agv: (makers.get(agv), f"SN-{agv[-1]}")  # type: ignore[method-assign]
+    events = _events(app)
+    app.twin.run(5.0)
+    makers["agv-1"] = "ACME"  # agv-1 spoke: its manufacturer is known now
+    app.twin.run(10.0)
+    identified = [(e.agv, e.manufacturer, e.serial_number) for e in events
+                  if isinstance(e, VehicleIdentified)]  # fmt: skip
+    assert identified == [("agv-1", None, "SN-1"), ("agv-2", None, "SN-2"),
+                          ("agv-1", "ACME", "SN-1")]  # fmt: skip
+    agvs = app.twin.snapshot.agvs
+    assert (agvs["agv-1"].manufacturer, agvs["agv-1"].serial_number) == ("ACME", "SN-1")
+    assert (agvs["agv-2"].manufacturer, agvs["agv-2"].serial_number) == (None, "SN-2")

@@ -36,6 +36,9 @@ from agvtwin.twin.events import (
 from agvtwin.twin.vehicles import MissionInfo, Pose
 
 FAULT_KINDS = ("silent", "stall")
+MANUFACTURER = "agvtwin"
+"""The simulated AGVs' manufacturer (``agv-sim``'s too): each is ``agvtwin`` with its name as
+serial number, as the same scenario's AGVs are when ``agv-sim`` runs them over VDA 5050."""
 
 
 @dataclass(frozen=True)
@@ -175,6 +178,11 @@ class SimAdapter:
             Pose(name, float(x[i]), float(y[i]), float(yaw[i]), float(s.v[i]))
             for i, name in enumerate(self._names)
         ]
+
+    def identity(self, agv: str) -> tuple[str | None, str]:
+        """:data:`MANUFACTURER` and the AGV's name as serial number."""
+        self._agv(agv)
+        return MANUFACTURER, agv
 
     def silent_after(self, agv: str) -> float | None:
         """The twin's limit: every simulated AGV reports at the scenario's state interval."""

@@ -11,6 +11,7 @@ from rich.table import Table
 
 from agvtwin.cli.output import console as make_console
 from agvtwin.errors import ParameterError
+from agvtwin.gui.view import vehicle_label
 from agvtwin.physical.model import AgvParams
 from agvtwin.strict_json import dumps
 from agvtwin.twin.history import History, HistoryError, database_url
@@ -79,12 +80,13 @@ def _print(s: TwinSnapshot, at: float | None, last: float | None) -> None:
     when = f"t = {s.t:.1f} s" + (f" (asked for {at:g} s)" if at is not None else "")
     table = Table(title=f"the twin at {when}: {s.events} events, history to {last or 0:.1f} s",
                   title_justify="left")  # fmt: skip
-    for column in ("AGV", "status", "zone", "x, y (m)", "speed", "charge Wh", "odometer m",
-                   "mission", "delivered", "fault / alarm"):  # fmt: skip
+    for column in ("AGV", "vehicle", "status", "zone", "x, y (m)", "speed", "charge Wh",
+                   "odometer m", "mission", "delivered", "fault / alarm"):  # fmt: skip
         table.add_column(column)
     for name, a in sorted(s.agvs.items()):
         table.add_row(
-            name, str(a.status), str(a.zone), f"{a.x:.2f}, {a.y:.2f}", f"{a.speed:.2f}",
+            name, vehicle_label(a.manufacturer, a.serial_number), str(a.status), str(a.zone),
+            f"{a.x:.2f}, {a.y:.2f}", f"{a.speed:.2f}",
             f"{a.charge_wh:.0f}", f"{a.odometer_m:.0f}", str(a.mission), str(a.delivered),
             a.fault or a.alarm or "",
         )  # fmt: skip

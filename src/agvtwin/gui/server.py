@@ -8,10 +8,12 @@ requests get a 4xx answer whose ``detail`` says what to do, and change nothing.
 
 The stream (``/api/stream``) sends a ``hello`` with the AGVs' names, then a ``frame`` every
 :data:`FRAME_SECONDS`: the clock and every AGV's pose and state; each AGV's planned path, the
-closed zones and the waiting strategy only when they changed since the last frame; new log
-lines; the KPIs twice a second. Everything it sends is strict JSON (:mod:`agvtwin.strict_json`):
-a number in the twin that is not finite goes out as ``null``, never as a bare ``Infinity``
-that the page's parser would drop the frame for.
+closed zones, the waiting strategy and who the AGVs are (``vehicles``: each one's
+manufacturer and serial number as :func:`~agvtwin.gui.view.vehicle_label` writes them) only
+when they changed since the last frame; new log lines; the KPIs twice a second. Everything
+it sends is strict JSON (:mod:`agvtwin.strict_json`): a number in the twin that is not
+finite goes out as ``null``, never as a bare ``Infinity`` that the page's parser would drop
+the frame for.
 """
 
 from __future__ import annotations
@@ -207,13 +209,15 @@ def create_app(source: Source, token: str | None = None) -> FastAPI:
 
     @app.get("/api/agvs", dependencies=see, tags=["fleet"])
     def get_agvs() -> list[dict[str, Any]]:
-        """Every AGV as the twin knows it."""
+        """Every AGV as the twin knows it: who it is (``manufacturer`` and ``serial_number``,
+        VDA 5050's identity, None until known; ``vehicle`` the two for people), pose, zone,
+        status, charge, mission, path, fault, alarm."""
         snap, _, _ = source.view()
         return [view.agv_detail(a, source.battery_wh) for a in snap.agvs.values()]
 
     @app.get("/api/agvs/{agv}", dependencies=see, tags=["fleet"])
     def get_agv(agv: str) -> dict[str, Any]:
-        """One AGV."""
+        """One AGV, by its name in the twin (the fields of ``GET /api/agvs``)."""
         known_agv(agv)
         snap, _, _ = source.view()
         if agv not in snap.agvs:
@@ -340,6 +344,7 @@ class _StreamState:
         self.seq = 0
         self.rewound = 0
         self.order: list[str] | None = None
+        self.vehicles: dict[str, str] = {}
 
 
 def _frame(source: Source, state: _StreamState) -> dict[str, Any]:
@@ -362,6 +367,10 @@ def _frame(source: Source, state: _StreamState) -> dict[str, Any]:
             changed[name] = [list(z) for z in agv.path]
     if changed:
         frame["paths"] = changed
+    labels = view.vehicle_labels(snap)
+    if labels != state.vehicles:
+        frame["vehicles"] = {n: v for n, v in labels.items() if state.vehicles.get(n) != v}
+        state.vehicles = labels
     closed = (tuple(sorted(snap.blocked)), tuple(sorted(snap.closed)))
     if closed != state.closed:
         state.closed = closed

@@ -35,6 +35,7 @@ from agvtwin.twin.events import (
     PathPlanned,
     PauseChanged,
     StateReported,
+    VehicleIdentified,
     Zone,
     ZoneBlocked,
     ZoneUnblocked,
@@ -111,14 +112,31 @@ def agv_rows(
 
 
 def agv_detail(agv: AgvTwin, battery_wh: float) -> dict[str, Any]:
-    """One AGV for the API and the page's details panel."""
+    """One AGV for the API and the page's details panel (its ``manufacturer`` and
+    ``serial_number`` too, and ``vehicle``: the two for people, :func:`vehicle_label`)."""
     out = asdict(agv)
+    out["vehicle"] = vehicle_label(agv.manufacturer, agv.serial_number)
     out["zone"] = list(agv.zone) if agv.zone is not None else None
     out["path"] = [list(z) for z in agv.path]
     out["status"] = agv.status.value
     out["state"] = agv_state(agv, agv.speed)
     out["state_of_charge"] = round(agv.charge_wh / battery_wh, 4) if battery_wh > 0 else None
     return out
+
+
+def vehicle_label(manufacturer: str | None, serial_number: str | None) -> str:
+    """Who a vehicle is, for people: ``MANUFACTURER / SERIAL`` (VDA 5050's identity)."""
+    if serial_number is None:
+        return "not identified yet"
+    if manufacturer is None:
+        return f"serial number {serial_number} (manufacturer not heard yet)"
+    return f"{manufacturer} / {serial_number}"
+
+
+def vehicle_labels(snapshot: TwinSnapshot) -> dict[str, str]:
+    """Every AGV's :func:`vehicle_label`, by name (the page's tooltips)."""
+    return {name: vehicle_label(a.manufacturer, a.serial_number)
+            for name, a in snapshot.agvs.items()}  # fmt: skip
 
 
 def mission_detail(m: MissionInfo) -> dict[str, Any]:
@@ -168,6 +186,8 @@ def _text(e: Event) -> str:
         return f"{e.agv} {'connected' if e.connected else 'lost'}"
     if isinstance(e, PauseChanged):
         return f"{e.agv} {'paused' if e.paused else 'goes on'}"
+    if isinstance(e, VehicleIdentified):
+        return f"{e.agv} is {vehicle_label(e.manufacturer, e.serial_number)}"
     return type(e).__name__
 
 

@@ -179,6 +179,20 @@ class PauseChanged:
     paused: bool
 
 
+@dataclass(frozen=True)
+class VehicleIdentified:
+    """The twin learned who an AGV is: VDA 5050 knows a vehicle by its manufacturer and
+    serial number, the twin by its name (a readable default; see
+    :func:`agvtwin.sim.scenario.vehicle_names`). ``manufacturer`` is None while no message
+    has named it (a VDA 5050 vehicle is bound to the first manufacturer heard with its
+    serial number)."""
+
+    t: float
+    agv: str
+    manufacturer: str | None
+    serial_number: str
+
+
 Event = (
     StateReported
     | MissionAssigned
@@ -196,6 +210,7 @@ Event = (
     | AlarmCleared
     | ConnectionChanged
     | PauseChanged
+    | VehicleIdentified
 )
 EVENT_TYPES: dict[str, type[Any]] = {
     cls.__name__: cls
@@ -203,6 +218,7 @@ EVENT_TYPES: dict[str, type[Any]] = {
         StateReported, MissionAssigned, MissionFinished, MissionWithdrawn, PathPlanned,
         MapUpdated, ZoneBlocked, ZoneUnblocked, ChargingStarted, ChargingStopped, FaultRaised,
         FaultCleared, AlarmRaised, AlarmCleared, ConnectionChanged, PauseChanged,
+        VehicleIdentified,
     )
 }  # fmt: skip
 _ZONES = {"zone"}

@@ -30,6 +30,7 @@ from agvtwin.twin.events import (
     PauseChanged,
     StateReported,
     TwinError,
+    VehicleIdentified,
     Zone,
     ZoneBlocked,
     ZoneUnblocked,
@@ -52,6 +53,8 @@ class AgvTwin:
 
     Attributes:
         id: the AGV's name.
+        manufacturer, serial_number: who it is (VDA 5050 knows a vehicle by the pair; None:
+            not known yet).
         x, y, yaw: its pose (world frame), ``speed`` m/s.
         zone: the zone it is in, if known; ``released`` how many zones ahead it may enter.
         charge_wh: energy in its battery; ``odometer_m`` distance covered so far.
@@ -66,6 +69,8 @@ class AgvTwin:
     """
 
     id: str
+    manufacturer: str | None = None
+    serial_number: str | None = None
     x: float = 0.0
     y: float = 0.0
     yaw: float = 0.0
@@ -186,6 +191,9 @@ def apply(snapshot: TwinSnapshot, event: Event) -> TwinSnapshot:
         return _with(nxt, replace(agv, connected=event.connected))
     if isinstance(event, PauseChanged):
         return _with(nxt, replace(agv, paused=event.paused))
+    if isinstance(event, VehicleIdentified):
+        who = replace(agv, manufacturer=event.manufacturer, serial_number=event.serial_number)
+        return _with(nxt, who)
     raise TwinError(f"the twin does not know the event {type(event).__name__}")
 
 

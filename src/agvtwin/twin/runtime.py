@@ -5,7 +5,8 @@ applies what the vehicles reported, fuses their range scans into the latest map,
 ``recalculation`` seconds, regenerates the zone graph from that map; when zones changed it
 closes and opens them in the fleet's second control layer, which replans the AGVs whose paths
 the change cut (the paper ties the interval to the floor's size and the density of people and
-robots). Services run at their own periods. Every event that applied is stored in the history
+robots). Services run at their own periods. Each AGV's identity (manufacturer and serial
+number) is recorded as it becomes known. Every event that applied is stored in the history
 and passed to the subscribers (the GUI); one that cannot apply is rejected and counted, and the
 twin goes on as it was.
 """
@@ -31,6 +32,7 @@ from agvtwin.twin.events import (
     PathPlanned,
     PauseChanged,
     TwinError,
+    VehicleIdentified,
     Zone,
     ZoneBlocked,
     ZoneUnblocked,
@@ -314,6 +316,7 @@ class Twin:
         adapter = self._adapter
         adapter.advance(adapter.now + self.config.cycle)
         self.record(adapter.poll())
+        self.record(self._identities())
         if self.latest is not None and self.sensor is not None:
             body = self._params.footprint_radius
             start = body + 2 * self.floor.grid.resolution
@@ -335,6 +338,7 @@ class Twin:
         states as they arrive), without stepping the services."""
         self._adapter.take_in()
         self.record(self._adapter.poll())
+        self.record(self._identities())
 
     def run(self, until: float, progress: Callable[[float], None] | None = None) -> None:
         """Step until the fleet's clock reaches ``until``."""
@@ -374,6 +378,19 @@ class Twin:
         version = self._snapshot.map_version + 1
         self.record([MapUpdated(now, version, changed, closed, replanned)])
         self.record(self._adapter.poll())  # the new ways, planned at once
+
+    def _identities(self) -> list[Event]:
+        """Who each AGV is, where the fleet knows more than the twin: a VDA 5050 vehicle's
+        manufacturer is known once it speaks (an AGV whose manufacturer the twin knows is
+        asked no more: its identity does not change)."""
+        t = max(self._adapter.now, self._snapshot.t)
+        out: list[Event] = []
+        for agv in self._snapshot.agvs.values():
+            if agv.manufacturer is None:
+                manufacturer, serial = self._adapter.identity(agv.id)
+                if (manufacturer, serial) != (agv.manufacturer, agv.serial_number):
+                    out.append(VehicleIdentified(t, agv.id, manufacturer, serial))
+        return out
 
     def _map_closed(self, graph: FloorGraph) -> tuple[Zone, ...]:
         """The zones free in the floor model that ``graph`` closes, in zone order."""

@@ -119,6 +119,13 @@ class VehicleAdapter(Protocol):
         waiting zone and the collision area it waits for (empty for other planners)."""
         ...
 
+    def identity(self, agv: str) -> tuple[str | None, str]:
+        """Who AGV ``agv`` is: its manufacturer (None: not known yet, as for a VDA 5050
+        vehicle not heard yet) and serial number, VDA 5050's identity of a vehicle (the
+        twin's name for it is a readable default). Once the manufacturer is known the pair
+        does not change; the twin records it when it learns it."""
+        ...
+
     def silent_after(self, agv: str) -> float | None:
         """Seconds without a report after which this AGV is silent, by its own rhythm (None:
         the twin's ``faults.silent_after``)."""

@@ -18,6 +18,7 @@ const ctx = canvas.getContext("2d");
 
 const state = {
   floor: null, image: null, names: [], index: {},
+  vehicles: {},                                   // who each AGV is: "MANUFACTURER / SERIAL"
   prev: null, cur: null, prevAt: 0, curAt: 0,   // the last two frames' AGV rows, for smooth motion
   paths: {}, blocked: [], closed: [], waiting: [], clock: null,
   selected: null, heat: null, showHeat: false,
@@ -89,6 +90,7 @@ function onMessage(m) {
   state.cur = m.agvs;
   state.curAt = performance.now();
   if (m.paths) Object.assign(state.paths, m.paths);
+  if (m.vehicles) Object.assign(state.vehicles, m.vehicles);
   if (m.blocked) { state.blocked = m.blocked; state.closed = m.closed; state.layerKey = ""; }
   if (m.waiting) state.waiting = m.waiting;
   if (m.reset) $("events").innerHTML = "";
@@ -161,7 +163,9 @@ function showBatteries() {
     const fill = el("i");
     fill.style.width = `${Math.min(100, soc)}%`;
     bar.appendChild(fill);
-    box.append(el("span", state.names[i]), bar, el("span", `${soc.toFixed(0)} %`));
+    const name = el("span", state.names[i]);
+    name.title = who(state.names[i]);
+    box.append(name, bar, el("span", `${soc.toFixed(0)} %`));
   }
   if (rows.length > shown) box.append(el("span"), el("span", `and ${rows.length - shown} more`), el("span"));
 }
@@ -177,6 +181,9 @@ function addEvents(lines) {
   while (list.children.length > 200) list.lastChild.remove();
 }
 
+// "agv-1 — ACME / SN-42": the twin's name and the vehicle's manufacturer and serial number
+const who = (name) => state.vehicles[name] ? `${name} — ${state.vehicles[name]}` : name;
+
 async function showDetails() {
   const name = state.selected;
   const box = $("details");
@@ -186,7 +193,7 @@ async function showDetails() {
   try {
     const a = await api("GET", agvPath(name));
     const rows = [
-      ["state", a.state], ["zone", a.zone ? a.zone.join(", ") : "-"],
+      ["vehicle", a.vehicle], ["state", a.state], ["zone", a.zone ? a.zone.join(", ") : "-"],
       ["mission", a.mission ?? "-"], ["charge", `${(100 * a.state_of_charge).toFixed(1)} %`],
       ["speed", `${a.speed.toFixed(2)} m/s`], ["driven", `${a.odometer_m.toFixed(0)} m`],
       ["delivered", a.delivered], ["charger", a.charger ?? "-"],
@@ -423,7 +430,14 @@ async function clickAt(px, py) {
 let drag = null;
 canvas.addEventListener("mousedown", (e) => { drag = { x: e.clientX, y: e.clientY, moved: false }; });
 window.addEventListener("mousemove", (e) => {
-  if (!drag) return;
+  if (!drag) {  // over an AGV: who it is, as a tooltip
+    if (e.target !== canvas || !state.cur || !state.floor) return;
+    const rect = canvas.getBoundingClientRect();
+    const ratio = window.devicePixelRatio || 1;
+    const agv = agvAt(...toZone((e.clientX - rect.left) * ratio, (e.clientY - rect.top) * ratio));
+    canvas.title = agv ? who(agv) : "";
+    return;
+  }
   const ratio = window.devicePixelRatio || 1;
   const dx = (e.clientX - drag.x) * ratio, dy = (e.clientY - drag.y) * ratio;
   if (Math.abs(dx) + Math.abs(dy) > 4) drag.moved = true;
