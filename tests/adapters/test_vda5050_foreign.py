@@ -58,10 +58,11 @@ def need_foreign(package: str) -> None:
                if not (FOREIGN / p).exists()]  # fmt: skip
     if shutil.which("node") is None:
         missing.append("node")
+    why = f"{', '.join(missing)} missing: run bash scripts/foreign-vehicles"
     if not SCHEMAS.is_dir():
         missing.append(str(SCHEMAS))
+        why = f"{SCHEMAS} (the official VDA 5050 schemas) missing"
     if missing:
-        why = f"{', '.join(missing)} missing: run bash scripts/foreign-vehicles"
         if os.environ.get("AGVTWIN_REQUIRE_TOOLS"):
             pytest.fail(why)
         pytest.skip(why)
