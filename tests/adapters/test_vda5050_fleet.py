@@ -8,15 +8,22 @@ from __future__ import annotations
 import json
 import math
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from agvtwin.adapters.vda5050.agv_sim import fleet_from_scenario
+from agvtwin.adapters.vda5050.agv_sim import (
+    ZONE_TYPES,
+    fleet_from_scenario,
+    hear,
+    speak,
+    topic_major,
+)
 from agvtwin.adapters.vda5050.fleet import Vda5050Fleet
 from agvtwin.adapters.vda5050.orders import Headers, topic
 from agvtwin.adapters.vda5050.v2_1 import VERSION
 from agvtwin.adapters.vda5050.v2_1.connection import Connection
-from agvtwin.adapters.vda5050.v2_1.instant_actions import InstantActions
 from agvtwin.adapters.vda5050.v2_1.order import Order
+from agvtwin.adapters.vda5050.v3_0 import VERSION as V3
 from agvtwin.adapters.vda5050.vehicle import Vehicle
 from agvtwin.sim.master import MasterControl
 from agvtwin.sim.scenario import find_scenario, load_scenario, resolve
@@ -46,6 +53,8 @@ class Floor:
     """The protocol version each vehicle announces (2.1.0 unless given)."""
     every: int = 20
     """Ticks between the states a vehicle sends when nothing happens (20: every second)."""
+    watch: Callable[[Floor], None] | None = None
+    """Called after every tick (a test's check of the floor as it is)."""
 
     def publish(self, name: str, payload: bytes, kind: str) -> None:
         self.sent.append((name, payload))
@@ -54,18 +63,20 @@ class Floor:
                       if (v.manufacturer, v.serial) == (maker, serial))  # fmt: skip
         if key in self.off:
             return
-        if kind == "order":
-            v.receive_order(Order.decode(payload))
-        else:
-            v.instant(InstantActions.decode(payload))
+        version = self.versions.get(v.serial, VERSION)
+        assert name.split("/")[-4] == topic_major(version), f"{kind} on {name} for a {version}"
+        for more in hear(v, kind, payload, version):  # raises for what the vehicle refuses
+            self.say(v, more)
+        if kind != "order":
             self.say(v, "state")
 
     def say(self, v: Vehicle, kind: str) -> None:
         version = self.versions.get(v.serial, VERSION)
         key = next(k for k, x in self.vehicles.items() if x is v)
-        h = self.headers.setdefault(key, Headers(version, v.manufacturer, v.serial)).next(kind)
-        message = getattr(v, kind)(h)
-        self.fleet.receive(topic("uagv", "v2", v.manufacturer, v.serial, kind), message.encode())
+        headers = self.headers.setdefault(key, Headers(version, v.manufacturer, v.serial))
+        message = speak(v, kind, headers.next(kind), headers.counts.get("state", 0))
+        major = topic_major(version)
+        self.fleet.receive(topic("uagv", major, v.manufacturer, v.serial, kind), message)
 
     def run(self, seconds: float) -> None:
         end = self.t + seconds
@@ -88,6 +99,8 @@ class Floor:
                 self.out_of_order += e.t < self.last_t  # the twin would refuse it
                 self.last_t = max(self.last_t, e.t)
                 self.events.append(e)
+            if self.watch is not None:
+                self.watch(self)
 
     def delivered(self, agv: str | None = None) -> list[int]:
         return [e.mission for e in self.events
@@ -110,6 +123,9 @@ def _floor(
     vehicles = vehicles or fleet_from_scenario(path)
     keys = names or [v.serial for v in vehicles]
     floor = Floor(None, dict(zip(keys, vehicles, strict=True)), versions=dict(versions or {}))  # type: ignore[arg-type]
+    for v in vehicles:
+        if floor.versions.get(v.serial) == V3:
+            v.zone_types = ZONE_TYPES
     stations = {s.name: dict(parameters or {}) for s in spec.stations if s.kind != "charger"}
     pairs = [(v.manufacturer, v.serial) for v in vehicles] if names else None
     floor.fleet = Vda5050Fleet(MasterControl(setup, options), keys, spec.name, floor,
@@ -163,8 +179,8 @@ def test_each_vehicle_is_written_to_in_the_version_it_announces():
     assert floor.delivered("agv-1") and floor.fleet.figures.rejections == 0
 
 
-def test_a_vehicle_of_another_major_version_is_refused_not_driven():
-    floor = _floor(versions={"agv-1": "3.0.0"})
+def test_a_vehicle_of_a_major_version_the_master_does_not_speak_is_refused_not_driven():
+    floor = _floor(versions={"agv-1": "4.0.0"})
     floor.run(30.0)
     assert floor.fleet.figures.refused > 0
     assert not [n for n, _ in floor.sent if n.split("/")[-2] == "agv-1"]

@@ -68,7 +68,9 @@ def need_foreign(package: str) -> None:
         pytest.skip(why)
 
 
-def _scenario(folder: Path, manufacturer: str, serials: list[str]) -> Path:
+def _scenario(
+    folder: Path, manufacturer: str, serials: list[str], more: list[tuple[str, str]] = ()
+) -> Path:
     names = list(STATIONS)
     missions = [{"at": 1.0 + 3.0 * k, "origin": names[k % 4], "destination": names[(k + 1) % 4]}
                 for k in range(12)]  # fmt: skip
@@ -80,8 +82,11 @@ def _scenario(folder: Path, manufacturer: str, serials: list[str]) -> Path:
             for n, (x, y) in STATIONS.items()
         ],
         "fleet": {
-            "starts": [[8, 6], [8, 10]],
-            "vehicles": [{"manufacturer": manufacturer, "serial_number": s} for s in serials],
+            "starts": [[8, 6], [8, 10], [8, 14], [8, 2]][: len(serials) + len(more)],
+            "vehicles": [
+                {"manufacturer": m, "serial_number": s}
+                for m, s in [(manufacturer, x) for x in serials] + list(more)
+            ],
         },
         "missions": {"dwell": 1.0, "list": missions},
     }
@@ -129,8 +134,9 @@ def _wait(what: str, check: Callable[[], Any], seconds: float) -> Any:
 
 
 def _vehicles(runner: str, url: str, manufacturer: str, scenario: Path) -> subprocess.Popen[bytes]:
+    """The scenario's vehicles of ``manufacturer``, run by the foreign implementation."""
     starts = [{"serial": v.serial, "x": v.x, "y": v.y, "theta": v.theta}
-              for v in fleet_from_scenario(scenario)]  # fmt: skip
+              for v in fleet_from_scenario(scenario) if v.manufacturer == manufacturer]  # fmt: skip
     options = {"broker": url, "interface": "uagv", "manufacturer": manufacturer,
                "mapId": "foreign", "speed": 1.5, "vehicles": starts,
                "factsheet": str(HARNESS / "sdk_factsheet.json")}  # fmt: skip
@@ -243,4 +249,60 @@ def test_foreign_vehicles_deliver_missions_from_valid_orders(
         assert given["stationType"] == "floor" and given["loadType"] == "EPAL"
         if runner == "python":  # the master gives only what its factsheet lists
             assert set(given) <= keys, given
+    print(_validate(sent, tmp_path))
+
+
+def test_a_fleet_of_foreign_2_0_and_2_1_vehicles_and_3_0_agv_sims_delivers_together(
+    tmp_path: Path,
+) -> None:
+    need_mosquitto()
+    for _, _, _, package in IMPLEMENTATIONS.values():
+        need_foreign(package)
+    ours = [("agvtwin", "sim-3")]
+    scenario = _scenario(tmp_path, "coaty", ["coaty-1"], [("sdk", "sdk-2"), *ours])
+    port, web = free_port(), free_port()
+    url = f"mqtt://127.0.0.1:{port}"
+    api = f"http://127.0.0.1:{web}/api"
+    log = (tmp_path / "serve.log").open("wb")
+    procs: list[subprocess.Popen[bytes]] = []
+    with local_broker(port):
+        recorder = Recorder(port)
+        try:
+            procs.append(subprocess.Popen(
+                [sys.executable, "-m", "agvtwin", "serve", str(scenario), "--vda5050", url,
+                 "--port", str(web)], stdout=log, stderr=subprocess.STDOUT,
+            ))  # fmt: skip
+            procs.append(subprocess.Popen(
+                [sys.executable, "-m", "agvtwin", "agv-sim", "--broker", url, "--scenario",
+                 str(scenario), "--serials", "sim-3", "--version", "3.0"],
+                stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+            ))  # fmt: skip
+            procs.append(_vehicles("python", url, "sdk", scenario))
+            procs.append(_vehicles("node", url, "coaty", scenario))
+
+            def carriers() -> set[str]:
+                missions = httpx.get(f"{api}/missions", timeout=5).json()
+                return {m["agv"] for m in missions if m["status"] == "delivered"}
+
+            _wait("each vehicle delivered a mission",
+                  lambda: carriers() >= {"coaty-1", "sdk-2", "sim-3"}, 90)  # fmt: skip
+            fleet = httpx.get(f"{api}/summary", timeout=5).json()["fleet"]
+        except AssertionError as e:
+            raise AssertionError(f"{e}\n{_said(procs, tmp_path)}") from None
+        finally:
+            for p in procs:
+                p.terminate()
+            for p in procs:
+                try:
+                    p.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+            recorder.stop()
+            log.close()
+    assert fleet["rejections"] == 0 and fleet["zone_grants"] > 0, fleet
+    sent = [(t, p) for t, p in recorder.messages
+            if t.endswith(("/order", "/instantActions", "/zoneSet", "/responses"))]  # fmt: skip
+    versions = {t.split("/")[-2]: json.loads(p)["version"] for t, p in sent}
+    assert versions == {"coaty-1": "2.0.0", "sdk-2": "2.1.0", "sim-3": "3.0.0"}
+    assert all(t.split("/")[1] == ("v3" if "sim-3" in t else "v2") for t, _ in sent)
     print(_validate(sent, tmp_path))

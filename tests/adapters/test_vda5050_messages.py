@@ -40,10 +40,33 @@ def _schema(version: str, name: str) -> dict[str, Any]:
 
 
 def _valid(version: str, name: str, wire: dict[str, Any]) -> None:
-    validator = jsonschema.Draft202012Validator(_schema(version, name))
+    """Assert that ``wire`` validates against the official schema of ``version`` (2.0.0, 2.1.0
+    or 3.0.0), timestamps checked by a strict format checker."""
+    if version == "3.0.0":
+        from tests.adapters.test_vda5050_v3_messages import _valid as valid_3_0
+
+        valid_3_0(name, wire)
+        return
+    validator = jsonschema.Draft202012Validator(_schema(version, name), format_checker=FORMATS)
     errors = sorted(validator.iter_errors(wire), key=lambda e: list(e.path))
     assert not errors, [f"{list(e.path)}: {e.message}" for e in errors]
     assert STAMP.match(wire.get("timestamp", "2026-01-01T00:00:00.000Z"))
+
+
+# jsonschema checks "date-time" only with the rfc3339-validator package: without it any string
+# passes. The checker gets a strict check of its own (an RFC 3339 date-time that parses).
+FORMATS = jsonschema.FormatChecker()
+
+
+@FORMATS.checks("date-time")
+def _date_time(instance: object) -> bool:
+    if not isinstance(instance, str):
+        return True
+    try:
+        parse_timestamp(instance)
+    except ValueError:
+        return False
+    return True
 
 
 def _header(version: str, n: int = 0) -> dict[str, Any]:

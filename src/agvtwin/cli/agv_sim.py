@@ -9,7 +9,12 @@ from typing import Annotated
 
 import typer
 
-from agvtwin.adapters.vda5050.agv_sim import SimulatedFleet, fleet_from_scenario
+from agvtwin.adapters.vda5050.agv_sim import (
+    VERSIONS,
+    SimulatedFleet,
+    fleet_from_scenario,
+    topic_major,
+)
 from agvtwin.adapters.vda5050.orders import INTERFACE
 from agvtwin.cli.broker import fleet_broker
 from agvtwin.cli.output import console as make_console
@@ -63,16 +68,27 @@ def agv_sim_command(
             show_default=False,
         ),
     ] = None,
+    version: Annotated[
+        str,
+        typer.Option(
+            "--version",
+            help="The VDA 5050 version they speak: 2.0, 2.1 or 3.0 (3.0: with RELEASE and "
+            "BLOCKED zones, topics .../v3/...).",
+        ),
+    ] = "2.1",
     tls: Annotated[bool, typer.Option(help="Connect to the broker over TLS.")] = False,
     ca_file: Annotated[
         Path | None,
         typer.Option(help="CA certificate to check the broker's.", show_default=False),
     ] = None,
 ) -> None:
-    """Run simulated AGVs as VDA 5050 2.1 clients: they announce themselves, take orders and
-    instant actions, drive, and report their state."""
+    """Run simulated AGVs as VDA 5050 2.0, 2.1 or 3.0 clients: they announce themselves, take
+    orders and instant actions (and 3.0 zone sets and grants), drive, and report their
+    state."""
     if count is not None and count < 1:
         raise ParameterError(f"--count must be at least 1, got {count}")
+    if version not in VERSIONS:
+        raise ParameterError(f"--version {version!r}: one of {', '.join(VERSIONS)}")
     logging.basicConfig(level=logging.WARNING, format="agv-sim: %(message)s")
     target = fleet_broker(broker, username, password_file, tls, ca_file)
     vehicles = fleet_from_scenario(find_scenario(scenario), count, manufacturer)
@@ -92,12 +108,13 @@ def agv_sim_command(
         except ValueError:
             raise ParameterError(f"--at {at!r}: write X,Y,THETA (three numbers)") from None
         vehicles[0].x, vehicles[0].y, vehicles[0].theta = x, y, theta
-    fleet = SimulatedFleet(target, vehicles, interface)
+    fleet = SimulatedFleet(target, vehicles, interface, version=VERSIONS[version])
     fleet.start()
     console = make_console()
     names = ", ".join(f"{v.manufacturer}/{v.serial}" for v in vehicles)
-    console.print(f"agv-sim: {len(vehicles)} AGVs ({names}) on {target}, topics "
-                  f"{interface}/v2/MANUFACTURER/SERIAL/...  (Ctrl+C stops)")  # fmt: skip
+    major = topic_major(VERSIONS[version])
+    console.print(f"agv-sim: {len(vehicles)} AGVs ({names}) on {target}, VDA 5050 {version}, "
+                  f"topics {interface}/{major}/MANUFACTURER/SERIAL/... (Ctrl+C stops)")  # fmt: skip
     signal.signal(signal.SIGTERM, lambda *_: fleet.halt())
     try:
         fleet.run(seconds)

@@ -5,12 +5,19 @@ with the last will CONNECTIONBROKEN, and on connecting sends ``connection`` ONLI
 ``factsheet`` (both retained); then its ``state`` on every change and at least once a second,
 and ``visualization`` ten times a second. Orders and instant actions arrive in paho's
 thread and wait in a queue; one loop applies them and drives the vehicles, so a vehicle is
-only ever touched by one thread. A message that is not JSON or breaks the schema is refused
-with a ``validationError`` in the vehicle's state, and logged.
+only ever touched by one thread. A message that is not JSON or breaks the schema, or is of a
+later protocol version than the vehicle's, is refused with a ``validationError`` in the
+vehicle's state, and logged.
+
+The vehicles speak VDA 5050 2.0, 2.1 or 3.0 (:func:`speak`, :func:`hear`): 2.1 inside, the
+2.0 and 3.0 messages on the wire. As 3.0 vehicles they take zone sets, RELEASE and BLOCKED
+zones: they ask to enter each RELEASE zone and wait for the master's grant, and never enter a
+BLOCKED zone.
 """
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import queue
@@ -21,14 +28,22 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
+from agvtwin.adapters.vda5050 import v2_0
+from agvtwin.adapters.vda5050 import v3_0 as v3
 from agvtwin.adapters.vda5050.mqtt import Broker, Client
 from agvtwin.adapters.vda5050.orders import INTERFACE, Headers, topic
-from agvtwin.adapters.vda5050.v2_1 import MAJOR, VERSION
+from agvtwin.adapters.vda5050.v2_1 import VERSION
 from agvtwin.adapters.vda5050.v2_1.connection import Connection
 from agvtwin.adapters.vda5050.v2_1.instant_actions import InstantActions
 from agvtwin.adapters.vda5050.v2_1.order import Order
 from agvtwin.adapters.vda5050.v2_1.state import Error, Reference
-from agvtwin.adapters.vda5050.vehicle import Vehicle
+from agvtwin.adapters.vda5050.v3_0 import bridge
+from agvtwin.adapters.vda5050.v3_0 import instant_actions as v3_instant_actions
+from agvtwin.adapters.vda5050.v3_0 import order as v3_order
+from agvtwin.adapters.vda5050.v3_0.responses import Responses
+from agvtwin.adapters.vda5050.v3_0.state import ZoneRequest, ZoneSetState
+from agvtwin.adapters.vda5050.v3_0.zone_set import ZoneSetMessage
+from agvtwin.adapters.vda5050.vehicle import Vehicle, ZoneShape
 from agvtwin.maneuver.trajectory import yaw_of
 from agvtwin.sim.scenario import fleet_identities, load_scenario, resolve
 
@@ -41,6 +56,78 @@ STATE_EVERY = 1.0
 VISUALIZATION_EVERY = 0.1
 MAX_MESSAGE = 1_000_000
 """Bytes a message to a simulated AGV may have (its factsheet says so: ``msgLen``)."""
+VERSIONS = {"2.0": v2_0.VERSION, "2.1": VERSION, "3.0": v3.VERSION}
+"""The protocol versions the simulated AGVs speak (``agv-sim --version``)."""
+ZONE_TYPES = ("RELEASE", "BLOCKED")
+"""The zone types a 3.0 simulated AGV understands."""
+
+
+def topic_major(version: str) -> str:
+    """The topics' major version level of a protocol version (``v2``, ``v3``)."""
+    return f"v{version.partition('.')[0]}"
+
+
+def speak(v: Vehicle, kind: str, header: dict[str, object], state_header_id: int = 0) -> bytes:
+    """Vehicle ``v``'s message ``kind`` (``state``, ``visualization``, ``factsheet``) in the
+    protocol version its ``header`` gives; a 3.0 visualization names the state it goes with
+    (``state_header_id``)."""
+    message = getattr(v, kind)(header)
+    if header["version"] != v3.VERSION:
+        return bytes(message.encode())
+    if kind == "state":
+        requests = [ZoneRequest(request_id=z, request_type="ACCESS", zone_id=z,
+                                zone_set_id=v.enabled or "", request_status=status)
+                    for z, status in v.zone_requests().items()]  # fmt: skip
+        sets = [ZoneSetState(zone_set_id=k, map_id=v.map_id,
+                             zone_set_status="ENABLED" if k == v.enabled else "DISABLED")
+                for k in v.zone_sets]  # fmt: skip
+        return bridge.vehicle_state_out(message, requests, sets, v.instant_ids).encode()
+    if kind == "visualization":
+        return bridge.vehicle_visualization_out(message, header, state_header_id).encode()
+    if kind == "factsheet":
+        return bridge.vehicle_factsheet_out(message, list(v.zone_types)).encode()
+    raise ValueError(kind)
+
+
+def _level(version: str) -> tuple[int, int]:
+    """A version's major and minor numbers (ValueError for none)."""
+    major, minor = version.split(".")[:2]
+    return int(major), int(minor)
+
+
+def hear(v: Vehicle, kind: str, payload: bytes, version: str) -> set[str]:
+    """Apply a message from the master to vehicle ``v``, which speaks ``version``; what to
+    send at once besides its state (``factsheet``).
+
+    Raises:
+        ValueError: for a message it cannot read, or of a later version than its own (a
+            pydantic ``ValidationError`` for one that breaks the schema).
+    """
+    announced = json.loads(payload).get("version") if payload[:1] == b"{" else None
+    if isinstance(announced, str) and _level(announced) > _level(version):
+        raise ValueError(f"{kind} version {announced} is not compatible with the vehicle's "
+                         f"{version}")  # fmt: skip
+    third = version == v3.VERSION
+    if kind == "order":
+        v.receive_order(bridge.vehicle_order_in(v3_order.Order.decode(payload)) if third
+                        else Order.decode(payload))  # fmt: skip
+    elif kind == "instantActions":
+        message = (bridge.vehicle_instant_actions_in(v3_instant_actions.InstantActions.decode(
+            payload)) if third else InstantActions.decode(payload))  # fmt: skip
+        return v.instant(message) - {"state"}
+    elif kind == "zoneSet" and third:
+        z = ZoneSetMessage.decode(payload).zone_set
+        shapes = [ZoneShape(x.zone_id, x.zone_type, tuple((p.x, p.y) for p in x.vertices))
+                  for x in z.zones if x.zone_type in v.zone_types]  # fmt: skip
+        why = v.store_zone_set(z.zone_set_id, shapes)
+        if why is not None:
+            raise ValueError(why)
+    elif kind == "responses" and third:
+        for r in Responses.decode(payload).responses:
+            v.answer(r.request_id, r.grant_type)
+    else:
+        raise ValueError(f"no {kind} messages in VDA 5050 {version}")
+    return set()
 
 
 def fleet_from_scenario(
@@ -80,6 +167,7 @@ class SimulatedFleet:
         vehicles: the vehicles.
         interface: the topics' first level.
         speed: simulated seconds per wall second.
+        version: the protocol version they speak (one of :data:`VERSIONS`' values).
     """
 
     def __init__(
@@ -88,38 +176,42 @@ class SimulatedFleet:
         vehicles: Sequence[Vehicle],
         interface: str = INTERFACE,
         speed: float = 1.0,
+        version: str = VERSION,
     ) -> None:
         self.vehicles = {v.serial: v for v in vehicles}
-        self.interface, self.speed = interface, speed
+        self.interface, self.speed, self.version = interface, speed, version
+        if version == v3.VERSION:
+            for v in vehicles:
+                v.zone_types = ZONE_TYPES
         self.inbox: queue.Queue[tuple[str, str, bytes | int]] = queue.Queue()
         """(serial, topic kind, payload, or the size of one too long to read)."""
-        self.headers = {v.serial: Headers(VERSION, v.manufacturer, v.serial) for v in vehicles}
+        self.headers = {v.serial: Headers(version, v.manufacturer, v.serial) for v in vehicles}
         self.clients: dict[str, Client] = {}
         self._stop = threading.Event()
         for v in vehicles:
-            broken = Connection(**self.headers[v.serial].next("connection"),
-                                connection_state="CONNECTIONBROKEN")  # fmt: skip
+            broken = self._connection(v, "CONNECTIONBROKEN")
+            heard = ("order", "instantActions", "zoneSet", "responses") if (
+                version == v3.VERSION) else ("order", "instantActions")  # fmt: skip
             self.clients[v.serial] = Client(
                 broker, f"{v.manufacturer}-{v.serial}",
                 on_message=self._receiver(v.serial),
-                will=(self._topic(v, "connection"), broken.encode()),
-                subscriptions=(self._topic(v, "order"), self._topic(v, "instantActions")),
+                will=(self._topic(v, "connection"), broken),
+                subscriptions=tuple(self._topic(v, k) for k in heard),
                 on_connect=self._announcer(v),
             )  # fmt: skip
 
     def _topic(self, v: Vehicle, name: str) -> str:
-        return topic(self.interface, MAJOR, v.manufacturer, v.serial, name)
+        return topic(self.interface, topic_major(self.version), v.manufacturer, v.serial, name)
+
+    def _connection(self, v: Vehicle, state: str) -> bytes:
+        """The vehicle's next ``connection`` message, in its version."""
+        c = Connection(**self.headers[v.serial].next("connection"),
+                       connection_state=state)  # fmt: skip
+        return (bridge.vehicle_connection_out(c) if self.version == v3.VERSION else c).encode()
 
     def _send(self, v: Vehicle, name: str) -> None:
-        h = self.headers[v.serial].next(name)
-        if name == "state":
-            message = v.state(h).encode()
-        elif name == "visualization":
-            message = v.visualization(h).encode()
-        elif name == "factsheet":
-            message = v.factsheet(h).encode()
-        else:
-            raise ValueError(name)
+        headers = self.headers[v.serial]
+        message = speak(v, name, headers.next(name), headers.counts.get("state", 0))
         self.clients[v.serial].publish(self._topic(v, name), message, name)
 
     def _receiver(self, serial: str) -> Callable[[str, bytes], None]:
@@ -154,10 +246,8 @@ class SimulatedFleet:
         """Say OFFLINE and disconnect (a clean end: no last will)."""
         self._stop.set()
         for v in self.vehicles.values():
-            offline = Connection(**self.headers[v.serial].next("connection"),
-                                 connection_state="OFFLINE")  # fmt: skip
-            self.clients[v.serial].publish(self._topic(v, "connection"), offline.encode(),
-                                           "connection")  # fmt: skip
+            offline = self._connection(v, "OFFLINE")
+            self.clients[v.serial].publish(self._topic(v, "connection"), offline, "connection")
             self.clients[v.serial].stop()
 
     def run(self, seconds: float | None = None) -> None:
@@ -196,17 +286,14 @@ class SimulatedFleet:
                         f"{payload} bytes: at most {MAX_MESSAGE} (the factsheet's msgLen)"
                     )
                 if kind == "connected":  # ONLINE, the factsheet, and its state below
-                    online = Connection(**self.headers[serial].next("connection"),
-                                        connection_state="ONLINE")  # fmt: skip
-                    self.clients[serial].publish(self._topic(v, "connection"), online.encode(),
+                    online = self._connection(v, "ONLINE")
+                    self.clients[serial].publish(self._topic(v, "connection"), online,
                                                  "connection")  # fmt: skip
                     self._send(v, "factsheet")
-                elif kind == "order":
-                    v.receive_order(Order.decode(payload))
-                elif kind == "instantActions":
-                    for name in v.instant(InstantActions.decode(payload)) - {"state"}:
+                else:
+                    for name in hear(v, kind, payload, self.version):
                         self._send(v, name)
-            except (ValidationError, ValueError, UnicodeDecodeError) as exc:
+            except (ValidationError, ValueError, UnicodeDecodeError, AttributeError) as exc:
                 why = str(exc).splitlines()[0][:200]
                 log.warning("%s: refused a %s message: %s", serial, kind, why)
                 v.errors = [e for e in v.errors if e.error_type != "validationError"]

@@ -35,12 +35,14 @@ import time
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
+from functools import partial
 
 import numpy as np
 from pydantic import ValidationError
 
 from agvtwin.adapters.sim import mission_infos, notice_event
 from agvtwin.adapters.vda5050 import v2_0
+from agvtwin.adapters.vda5050 import v3_0 as v3
 from agvtwin.adapters.vda5050.common import parse_timestamp
 from agvtwin.adapters.vda5050.listener import StateMapper
 from agvtwin.adapters.vda5050.master import OrderSender, Publisher
@@ -51,9 +53,17 @@ from agvtwin.adapters.vda5050.v2_1 import MAJOR, VERSION
 from agvtwin.adapters.vda5050.v2_1.connection import Connection
 from agvtwin.adapters.vda5050.v2_1.factsheet import Factsheet
 from agvtwin.adapters.vda5050.v2_1.instant_actions import InstantActions
-from agvtwin.adapters.vda5050.v2_1.order import Action, ActionParameter
+from agvtwin.adapters.vda5050.v2_1.order import Action, ActionParameter, Order
 from agvtwin.adapters.vda5050.v2_1.state import State
 from agvtwin.adapters.vda5050.v2_1.visualization import Visualization
+from agvtwin.adapters.vda5050.v3_0 import bridge
+from agvtwin.adapters.vda5050.v3_0 import connection as v3_connection
+from agvtwin.adapters.vda5050.v3_0 import factsheet as v3_factsheet
+from agvtwin.adapters.vda5050.v3_0 import state as v3_state
+from agvtwin.adapters.vda5050.v3_0 import visualization as v3_visualization
+from agvtwin.adapters.vda5050.v3_0.responses import GrantType, Response, Responses
+from agvtwin.adapters.vda5050.v3_0.zone_set import ZoneSetMessage
+from agvtwin.adapters.vda5050.zones import SUPPORTED, zone_of_id, zone_set
 from agvtwin.errors import ParameterError
 from agvtwin.physical.model import AgvParams
 from agvtwin.physical.sensor import RangeScan
@@ -94,16 +104,23 @@ def silence_limit(interval: float) -> float:
 def spoken_version(announced: str) -> str:
     """The protocol version the master writes to a vehicle whose headers say ``announced``:
     2.0.0 to a 2.0 vehicle (a strict one rejects every 2.1 order as incompatible), 2.1.0 to
-    2.1 and to later 2.x vehicles (a minor version reads the ones before it).
+    2.1 and to later 2.x vehicles (a minor version reads the ones before it), 3.0.0 to 3.x.
 
     Raises:
-        ValueError: for another major version (its messages are refused: the master speaks 2).
+        ValueError: for another major version (its messages are refused).
     """
     major, _, rest = announced.partition(".")
     minor = rest.partition(".")[0]
-    if major != "2" or not minor.isdigit():
-        raise ValueError(f"VDA 5050 version {announced!r}: the master speaks 2.0 and 2.1")
+    if major not in ("2", "3") or not minor.isdigit():
+        raise ValueError(f"VDA 5050 version {announced!r}: the master speaks 2.0, 2.1 and 3.0")
+    if major == "3":
+        return v3.VERSION
     return v2_0.VERSION if int(minor) == 0 else VERSION
+
+
+def topic_major(version: str) -> str:
+    """The topics' major version level of a protocol version (``v2``, ``v3``)."""
+    return f"v{version.partition('.')[0]}"
 
 
 @dataclass
@@ -151,6 +168,16 @@ class _Agv:
     behind: dict[str, tuple[int, int]] = field(default_factory=dict)
     order_ids: set[str] = field(default_factory=set)
     unknown_order: str | None = None
+    zones: bool = False
+    """Given the floor's zones (a 3.0 vehicle whose factsheet lists RELEASE and BLOCKED)."""
+    zone_limit: int | None = None
+    zone_set: str | None = None
+    """The zone set last sent to it (None: none yet)."""
+    zone_set_sent_at: float = -math.inf
+    answers: dict[str, tuple[str, float]] = field(default_factory=dict)
+    """Its zone requests answered: request id -> (grant type, when last sent)."""
+    inside: set[str] = field(default_factory=set)
+    """The RELEASE zones it holds: granted, and its request not yet dropped."""
 
 
 @dataclass
@@ -173,6 +200,14 @@ class FleetFigures:
     """Messages ignored because their ``headerId`` went back without a reconnection."""
     unknown_orders: int = 0
     """States naming an order the master never sent that vehicle."""
+    zone_sets: int = 0
+    """Zone sets sent to 3.0 vehicles."""
+    zone_grants: int = 0
+    """RELEASE zone requests granted."""
+    zone_queued: int = 0
+    """RELEASE zone requests answered QUEUED (the zone is another vehicle's for now)."""
+    zone_rejected: int = 0
+    """Zone requests answered REJECTED (for a zone or zone set the master did not send)."""
 
 
 class OutOfRangeError(ValueError):
@@ -237,7 +272,7 @@ class Vda5050Fleet:
         self.lags: deque[float] = deque(maxlen=100_000)
         """Seconds from each state's timestamp to the twin taking it in (the latest)."""
         self._stamps: list[float] = []
-        self._shown: dict[str, tuple[str, bytes]] = {}  # the latest visualization per AGV, unread
+        self._shown: dict[str, tuple[str, str, bytes]] = {}  # latest visualization per AGV, unread
         self._wall = wall
         self._clock = clock
         self._start = clock() - control.t
@@ -248,6 +283,9 @@ class Vda5050Fleet:
         self._unknown: set[str] = set()
         self._due: set[int] = set()
         self._stations = {k: dict(v) for k, v in (stations or {}).items()}
+        self._closed: frozenset[Zone] = frozenset()
+        self._zone_sets = 0
+        self._run = format(int(wall() * 1000), "x")  # makes zone set ids unique across runs
         for i in range(control.n):  # nobody is there until heard
             control.lost(i)
 
@@ -343,6 +381,13 @@ class Vda5050Fleet:
         replanned = [self._names[i] for i in control.close_zones(closed)]
         self._orders(control.take_changed())
         self._paths()
+        free = frozenset(z for z in zones if control.lattice.vertex_of_zone[z[0] * control.cols
+                                                                          + z[1]] >= 0)  # fmt: skip
+        if free != self._closed:  # the 3.0 vehicles' BLOCKED zones change: a new zone set
+            self._closed = free
+            self._zone_sets += 1
+            for agv in self.agvs.values():
+                self._send_zones(agv)
         return replanned
 
     def send_to_charger(self, agv: str, charger: str, until_wh: float, seconds: float) -> None:
@@ -374,8 +419,8 @@ class Vda5050Fleet:
     def poses(self) -> list[Pose]:
         """Every AGV's pose as last reported (where it was planned to stand if never)."""
         for name in list(self._shown):
-            manufacturer, payload = self._shown.pop(name)
-            self._take(self.agvs[name], "visualization", manufacturer, payload)
+            manufacturer, major, payload = self._shown.pop(name)
+            self._take(self.agvs[name], "visualization", manufacturer, payload, major)
         out = []
         for name, a in self.agvs.items():
             if a.pose is None:
@@ -416,14 +461,14 @@ class Vda5050Fleet:
             levels = topic_name.split("/")
             a = self._find(levels[-3], levels[-2]) if len(levels) >= 5 else None
             if a is not None:
-                self._shown[a.name] = (levels[-3], payload)
+                self._shown[a.name] = (levels[-3], levels[-4], payload)
                 return
         self.inbox.put((topic_name, payload))
         self.arrived.set()
 
     def subscriptions(self) -> tuple[str, ...]:
-        """The topic filters the master listens to."""
-        return tuple(f"{self.interface}/{MAJOR}/+/+/{k}"
+        """The topic filters the master listens to (2.x and 3.0 vehicles)."""
+        return tuple(f"{self.interface}/{major}/+/+/{k}" for major in (MAJOR, v3.MAJOR)
                      for k in ("state", "connection", "factsheet", "visualization"))  # fmt: skip
 
     def _drain(self) -> None:
@@ -448,7 +493,7 @@ class Vda5050Fleet:
                             "ignored", kind, serial, levels[-3] if len(levels) >= 5 else "",
                             ", ".join(a.serial for a in self.agvs.values()))  # fmt: skip
             return
-        self._take(a, kind, levels[-3], payload)
+        self._take(a, kind, levels[-3], payload, levels[-4])
 
     def _find(self, manufacturer: str, serial: str) -> _Agv | None:
         """The AGV a topic's manufacturer and serial number name: that pair's, else one with
@@ -461,10 +506,12 @@ class Vda5050Fleet:
         unbound = [a for a in candidates if a.manufacturer is None]
         return next(iter(unbound or candidates), None)
 
-    def _take(self, a: _Agv, kind: str, manufacturer: str, payload: bytes) -> None:
-        """Decode, check and use one message from AGV ``a`` (refused: counted and logged)."""
+    def _take(self, a: _Agv, kind: str, manufacturer: str, payload: bytes, major: str) -> None:
+        """Decode, check and use one message from AGV ``a`` (refused: counted and logged); a
+        3.0 vehicle's (``major`` v3) is read as 2.1 (:mod:`~.v3_0.bridge`)."""
         figures = self.figures
         figures.messages[kind] = figures.messages.get(kind, 0) + 1
+        third = major == v3.MAJOR
         try:
             if a.manufacturer is not None and manufacturer != a.manufacturer:
                 raise ValueError(
@@ -472,25 +519,37 @@ class Vda5050Fleet:
                     "(a vehicle is its manufacturer and serial number)"
                 )
             if kind == "state":
-                s = (v2_0_state.State if _says_2_0(payload) else State).decode(payload)
-                self._identify(a, manufacturer, s.version, s.manufacturer, s.serial_number)
+                s3 = v3_state.State.decode(payload) if third else None
+                s = bridge.state_in(s3) if s3 is not None else (
+                    v2_0_state.State if _says_2_0(payload) else State).decode(payload)  # fmt: skip
+                self._identify(a, manufacturer, s.version, s.manufacturer, s.serial_number, major)
                 if self._fresh(a, kind, s.header_id):
                     self._state(a, manufacturer, s)
+                    if s3 is not None and not a.lost:
+                        self._zone_requests(a, s3)
             elif kind == "connection":
-                c = Connection.decode(payload)
-                self._identify(a, manufacturer, c.version, c.manufacturer, c.serial_number)
+                c = bridge.connection_in(v3_connection.Connection.decode(payload)) if third else (
+                    Connection.decode(payload))  # fmt: skip
+                self._identify(a, manufacturer, c.version, c.manufacturer, c.serial_number, major)
                 a.header_ids.clear()  # a reconnection: its counters may begin anew
                 a.behind.clear()
                 self._fresh(a, kind, c.header_id)
                 self._connection(a, c)
             elif kind == "factsheet":
-                f = (v2_0_factsheet.Factsheet if _says_2_0(payload) else Factsheet).decode(payload)
-                self._identify(a, manufacturer, f.version, f.manufacturer, f.serial_number)
+                f3 = v3_factsheet.Factsheet.decode(payload) if third else None
+                model = v2_0_factsheet.Factsheet if _says_2_0(payload) else Factsheet
+                f = bridge.factsheet_in(f3) if f3 is not None else model.decode(payload)
+                self._identify(a, manufacturer, f.version, f.manufacturer, f.serial_number, major)
                 if f.header_id is None or self._fresh(a, kind, f.header_id):
+                    zones = bridge.supported_zones(f3) if f3 is not None else []
+                    a.zones = all(z in zones for z in SUPPORTED)
+                    a.zone_limit = bridge.zone_limit(f3) if f3 is not None else None
                     self._factsheet(a, f)
+                    self._send_zones(a)
             elif kind == "visualization":
-                v = Visualization.decode(payload)
-                self._identify(a, manufacturer, v.version, v.manufacturer, v.serial_number)
+                v = bridge.visualization_in(v3_visualization.Visualization.decode(payload)) if (
+                    third) else Visualization.decode(payload)  # fmt: skip
+                self._identify(a, manufacturer, v.version, v.manufacturer, v.serial_number, major)
                 fresh = v.header_id is None or self._fresh(a, kind, v.header_id)
                 if fresh and v.agv_position is not None:
                     vel = v.velocity
@@ -549,9 +608,13 @@ class Vda5050Fleet:
         announced: str | None,
         says_manufacturer: str | None,
         says_serial: str | None,
+        major: str,
     ) -> None:
         """Check a message's header against its topic (raises ValueError: a message that
-        speaks for another vehicle is refused), then take the vehicle's version from it."""
+        speaks for another vehicle, or in another major version, is refused), then take the
+        vehicle's version from it."""
+        if announced is not None and topic_major(announced) != major:
+            raise ValueError(f"version {announced} on a {major} topic")
         for field_, said, topic_level in (("manufacturer", says_manufacturer, manufacturer),
                                           ("serialNumber", says_serial, a.serial)):  # fmt: skip
             if said is not None and said != topic_level:
@@ -571,6 +634,8 @@ class Vda5050Fleet:
             a.version = version
             if a.headers is not None:
                 a.headers.version = version
+            if a.sender is not None and a.manufacturer is not None:
+                a.sender.topic = self._topic(a, "order")  # 2.x and 3.0 topics differ
 
     def _connection(self, a: _Agv, c: Connection) -> None:
         self._outbox.extend(self.mapper.connection(self.now, a.name, c))
@@ -800,9 +865,8 @@ class Vda5050Fleet:
             start = Step(0, int(control.zone[i]))  # where it stands, before its base
             track = OrderTrack(order_id, self._zone(start.vertex))
             a.sender = OrderSender(
-                self.publisher or _NOWHERE,
-                topic(self.interface, MAJOR, a.manufacturer, a.serial, "order"),
-                a.headers, track, self.map_id, self._centre, a.max_nodes,
+                self.publisher or _NOWHERE, self._topic(a, "order"), a.headers, track,
+                self.map_id, self._centre, a.max_nodes, encode=partial(self._encode, a),
             )  # fmt: skip
             a.stitch, new = start, base
             deviation = control.size / math.sqrt(2)
@@ -846,18 +910,108 @@ class Vda5050Fleet:
                        action_parameters=[ActionParameter(key=k, value=v)
                                           for k, v in values.items()])]  # fmt: skip
 
-    def _instant(self, agv: str, kind: str) -> None:
+    def _instant(self, agv: str, kind: str, parameters: Mapping[str, Value] | None = None) -> None:
         a = self._agv(agv)
         if a.headers is None or a.manufacturer is None:
             return  # never heard: nothing to tell it yet
         a.instant_ids += 1
+        given = [ActionParameter(key=k, value=v) for k, v in (parameters or {}).items()]
         message = InstantActions(**a.headers.next("instantActions"), actions=[Action(
             action_type=kind, action_id=f"{a.serial}-{kind}-{a.instant_ids}", blocking_type="NONE",
+            action_parameters=given or None,
         )])  # fmt: skip
-        (self.publisher or _NOWHERE).publish(
-            topic(self.interface, MAJOR, a.manufacturer, a.serial, "instantActions"),
-            message.encode(), "instantActions",
-        )  # fmt: skip
+        payload = bridge.instant_actions_out(message).encode() if self._third(a) else (
+            message.encode())  # fmt: skip
+        (self.publisher or _NOWHERE).publish(self._topic(a, "instantActions"), payload,
+                                             "instantActions")  # fmt: skip
+
+    def _third(self, a: _Agv) -> bool:
+        """Whether AGV ``a`` speaks VDA 5050 3.0."""
+        return a.version == v3.VERSION
+
+    def _topic(self, a: _Agv, name: str) -> str:
+        """The topic of AGV ``a``'s messages ``name``, in the major version it speaks."""
+        assert a.manufacturer is not None
+        return topic(self.interface, topic_major(a.version), a.manufacturer, a.serial, name)
+
+    def _encode(self, a: _Agv, order: Order) -> bytes:
+        """An order on the wire, in AGV ``a``'s version."""
+        return bridge.order_out(order).encode() if self._third(a) else order.encode()
+
+    # zones (VDA 5050 3.0) ---------------------------------------------------------------------
+
+    def _send_zones(self, a: _Agv) -> None:
+        """Give a 3.0 vehicle that takes zones the floor's current zone set and enable it
+        (a set never changes: closures that change make a new one, :meth:`close_zones`)."""
+        if not a.zones or a.headers is None or a.manufacturer is None:
+            return
+        set_id = f"{self.map_id}-{self._run}-{self._zone_sets}"
+        if a.zone_set == set_id:
+            return
+        control = self.control
+        free = [(int(z) // control.cols, int(z) % control.cols)
+                for z in control.lattice.zone_of_vertex.tolist()]  # fmt: skip
+        zones = zone_set(control.geometry, free, set(self._closed), self.map_id, set_id)
+        if a.zone_limit is not None and len(zones.zones) > a.zone_limit:
+            log.warning("%s takes at most %d zones per set, the floor has %d: it gets orders "
+                        "alone, without zones", a.name, a.zone_limit, len(zones.zones))  # fmt: skip
+            a.zones = False
+            return
+        message = ZoneSetMessage(**a.headers.next("zoneSet"), zone_set=zones)
+        (self.publisher or _NOWHERE).publish(self._topic(a, "zoneSet"), message.encode(),
+                                             "zoneSet")  # fmt: skip
+        self._instant(a.name, "enableZoneSet", {"zoneSetId": set_id})
+        a.zone_set, a.zone_set_sent_at = set_id, self.now
+        self.figures.zone_sets += 1
+
+    def _zone_requests(self, a: _Agv, s: v3_state.State) -> None:
+        """Answer a 3.0 vehicle's zone requests: GRANTED when the zone reservations give the
+        zone to it and no other vehicle holds it (a vehicle holds a zone from its grant until
+        its request is gone from its state), else QUEUED; REJECTED for a zone the master did
+        not send. An answer goes again after a second unheard, a QUEUED turns GRANTED when
+        the zone comes free."""
+        control, now = self.control, self.now
+        self._send_zones(a)  # the first, once the vehicle is heard; a new one, if changed
+        if a.zones and a.zone_set is not None and now - a.zone_set_sent_at > 5.0:
+            enabled = [z.zone_set_id for z in s.zone_sets or [] if z.zone_set_status == "ENABLED"]
+            if a.zone_set not in enabled:  # lost on the way: send it again
+                a.zone_set = None
+                self._send_zones(a)
+        requests = s.zone_requests or []
+        out: list[Response] = []
+        for r in requests:
+            if r.request_status != "REQUESTED":
+                continue
+            zone = zone_of_id(r.zone_id)
+            rows = control.lattice.vertex_of_zone.size // control.cols
+            on_floor = zone is not None and zone[0] < rows and zone[1] < control.cols
+            v = int(control.lattice.vertex_of_zone[zone[0] * control.cols + zone[1]]) if (
+                zone is not None and on_floor) else -1  # fmt: skip
+            grant: GrantType
+            if r.request_type != "ACCESS" or r.zone_set_id != a.zone_set or v < 0:
+                grant = "REJECTED"
+            elif control.reservations.holds(a.index, v) and not any(
+                r.zone_id in b.inside for b in self.agvs.values() if b is not a
+            ):
+                grant = "GRANTED"
+            else:
+                grant = "QUEUED"
+            said, at = a.answers.get(r.request_id, ("", -math.inf))
+            if said == grant and (grant == "QUEUED" or now - at < 1.0):
+                continue
+            counter = {"GRANTED": "zone_grants", "QUEUED": "zone_queued",
+                       "REJECTED": "zone_rejected"}[grant]  # fmt: skip
+            setattr(self.figures, counter, getattr(self.figures, counter) + 1)
+            a.answers[r.request_id] = (grant, now)
+            out.append(Response(request_id=r.request_id, grant_type=grant))
+        live = {r.request_id for r in requests}
+        a.answers = {k: v for k, v in a.answers.items() if k in live}
+        a.inside = {r.zone_id for r in requests if r.request_status == "GRANTED"
+                    or a.answers.get(r.request_id, ("",))[0] == "GRANTED"}  # fmt: skip
+        if out and a.headers is not None:
+            message = Responses(**a.headers.next("responses"), responses=out)
+            (self.publisher or _NOWHERE).publish(self._topic(a, "responses"), message.encode(),
+                                                 "responses")  # fmt: skip
 
     def _notices(self) -> None:
         control = self.control

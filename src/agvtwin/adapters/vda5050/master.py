@@ -45,6 +45,7 @@ class OrderSender:
         centre: a zone's centre in map coordinates.
         max_nodes: the most nodes an order may hold (the AGV's factsheet).
         resend_after: seconds without acknowledgement after which the message goes again.
+        encode: how an order goes on the wire (default: as 2.x; a 3.0 vehicle's in 3.0).
     """
 
     client: Publisher
@@ -55,6 +56,7 @@ class OrderSender:
     centre: Callable[[Zone], tuple[float, float]]
     max_nodes: int | None = None
     resend_after: float = 1.0
+    encode: Callable[[Order], bytes] = Order.encode
     sent: Order | None = None
     sent_at: float = 0.0
     acknowledged: bool = True
@@ -82,7 +84,7 @@ class OrderSender:
                                      self.max_nodes, actions, deviation)  # fmt: skip
         self.sent, self.sent_at, self.acknowledged = message, now, False
         self.rejected, self.accepted = None, False
-        self.client.publish(self.topic, message.encode(), "order")
+        self.client.publish(self.topic, self.encode(message), "order")
         return message
 
     def heard(self, state: State) -> None:
@@ -113,7 +115,7 @@ class OrderSender:
         if self.sent is None or self.acknowledged or now - self.sent_at < self.resend_after:
             return False
         again = self.sent.model_copy(update=self.headers.next("order"))
-        self.client.publish(self.topic, again.encode(), "order")
+        self.client.publish(self.topic, self.encode(again), "order")
         self.sent_at = now
         self.resends += 1
         return True

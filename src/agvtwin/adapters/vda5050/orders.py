@@ -22,7 +22,9 @@ from agvtwin.twin.events import Zone
 
 INTERFACE = "uagv"
 """The default first topic level (the specification's suggestion)."""
-TOPICS = ("order", "instantActions", "state", "visualization", "connection", "factsheet")
+TOPICS = ("order", "instantActions", "state", "visualization", "connection", "factsheet",
+          "zoneSet", "responses")  # fmt: skip
+"""The topics (the last two are VDA 5050 3.0's)."""
 QOS = {"connection": 1}
 """MQTT QoS per topic (section 6.2): 1 for ``connection``, 0 for the others."""
 RETAINED = ("connection", "factsheet")

@@ -21,6 +21,7 @@ from typing import Literal
 
 from agvtwin.adapters.vda5050.common import parse_timestamp
 from agvtwin.adapters.vda5050.v2_1.factsheet import (
+    ActionParameterSpec,
     AgvAction,
     AgvGeometry,
     Envelope2d,
@@ -122,6 +123,15 @@ class Vehicle:
     """The ``cancelOrder`` running until it stands on the next node (its id)."""
     face: float | None = None
     """The heading the node it stands on asks for (its ``theta``), until it has turned."""
+    zone_types: tuple[str, ...] = ()
+    """The zone types it understands (VDA 5050 3.0: RELEASE, BLOCKED; none in 2.x)."""
+    zone_sets: dict[str, list[ZoneShape]] = field(default_factory=dict)
+    """The zone sets it has (VDA 5050 3.0): id -> zones; one is enabled at a time."""
+    enabled: str | None = None
+    requests: dict[str, str] = field(default_factory=dict)
+    """Its RELEASE zone requests: zone id -> REQUESTED or GRANTED (it enters when granted)."""
+    instant_ids: set[str] = field(default_factory=set)
+    """The ids of the instant actions among its actions (3.0 reports them apart)."""
 
     # what arrives ---------------------------------------------------------------------------
 
@@ -194,9 +204,14 @@ class Vehicle:
                 status, error = self._init_position(a)
             elif a.action_type == "factsheetRequest":
                 send.add("factsheet")
+            elif a.action_type == "enableZoneSet" and self.zone_types:
+                wanted = {p.key: p.value for p in a.action_parameters or []}.get("zoneSetId")
+                if not self.enable_zone_set(str(wanted)):
+                    status, error = "FAILED", ("zoneSetError", f"no zone set {wanted!r} stored")
             elif a.action_type != "stateRequest":
                 status, error = "FAILED", ("unsupportedAction",
                                            f"the vehicle cannot do {a.action_type!r}")  # fmt: skip
+            self.instant_ids.add(a.action_id)
             self.actions[a.action_id] = ActionState(action_id=a.action_id,
                                                     action_type=a.action_type,
                                                     action_status=status)  # fmt: skip
@@ -219,7 +234,8 @@ class Vehicle:
             self.charge = min(1.0, self.charge + p.charging_w * dt / 3600.0 / p.battery_wh)
         used = p.idle_w * dt / 3600.0
         handled = self._handle(dt)
-        stopped = target is None or self.paused or self.charging or self.charge <= 0
+        held = target is not None and self.enabled is not None and not self._may_enter(*target)
+        stopped = target is None or held or self.paused or self.charging or self.charge <= 0
         if stopped or self.handling:
             self.v = max(0.0, self.v - p.brake_deceleration * dt)
             self.omega = 0.0
@@ -313,7 +329,11 @@ class Vehicle:
             protocol_features=ProtocolFeatures(
                 optional_parameters=[],
                 agv_actions=[AgvAction(action_type=a, action_scopes=_scopes(a))
-                             for a in dict.fromkeys(INSTANT + NODE)]),
+                             for a in dict.fromkeys(INSTANT + NODE)]
+                + ([AgvAction(action_type="enableZoneSet", action_scopes=["INSTANT"],
+                              action_parameters=[ActionParameterSpec(
+                                  key="zoneSetId", value_data_type="STRING")])]
+                   if self.zone_types else [])),
             agv_geometry=AgvGeometry(envelopes2d=[Envelope2d(set="default", polygon_points=[
                 Point(x=r * math.cos(k * math.pi / 4), y=r * math.sin(k * math.pi / 4))
                 for k in range(8)])]),
@@ -369,6 +389,65 @@ class Vehicle:
         self.nodes, self.edges = [], []
         return "FINISHED"
 
+    # zones (VDA 5050 3.0, 6.4) -----------------------------------------------------------------
+
+    def store_zone_set(self, zone_set_id: str, zones: list[ZoneShape]) -> str | None:
+        """Keep a zone set (disabled until enabled); why not, if it is not kept."""
+        if zone_set_id in self.zone_sets:
+            return f"zone set {zone_set_id!r} is known already: a changed set needs a new id"
+        self.zone_sets[zone_set_id] = zones
+        return None
+
+    def enable_zone_set(self, zone_set_id: str) -> bool:
+        """Use this zone set from now on (False: it has no such set)."""
+        if zone_set_id not in self.zone_sets:
+            return False
+        self.enabled = zone_set_id
+        for old in [k for k in self.zone_sets if k != zone_set_id]:
+            del self.zone_sets[old]  # one set per map: the others are of no use to it
+        self.requests = {z: s for z, s in self.requests.items() if self._zone(z) is not None}
+        return True
+
+    def zone_requests(self) -> dict[str, str]:
+        """Its RELEASE zone requests now: for the zone it stands in and those of the released
+        nodes ahead (new ones REQUESTED); those it no longer needs are dropped."""
+        wanted: list[str] = []
+        for x, y in [(self.x, self.y), *self._released_positions()]:
+            for z in self._zones_at(x, y, "RELEASE"):
+                if z.zone_id not in wanted:
+                    wanted.append(z.zone_id)
+        self.requests = {z: self.requests.get(z, "REQUESTED") for z in wanted}
+        return dict(self.requests)
+
+    def answer(self, zone_id: str, grant: str) -> None:
+        """The master's answer to its request for ``zone_id``."""
+        if zone_id in self.requests and grant in ("GRANTED", "REVOKED"):
+            self.requests[zone_id] = "GRANTED" if grant == "GRANTED" else "REVOKED"
+
+    def _may_enter(self, x: float, y: float) -> bool:
+        """Whether it may drive to (x, y): not into a BLOCKED zone, nor a RELEASE zone whose
+        access it has not been granted."""
+        if self._zones_at(x, y, "BLOCKED"):
+            return False
+        return all(self.requests.get(z.zone_id) == "GRANTED"
+                   for z in self._zones_at(x, y, "RELEASE"))  # fmt: skip
+
+    def _zone(self, zone_id: str) -> ZoneShape | None:
+        return next((z for z in self.zone_sets.get(self.enabled or "", []) if z.zone_id == zone_id),
+                    None)  # fmt: skip
+
+    def _zones_at(self, x: float, y: float, kind: str) -> list[ZoneShape]:
+        zones = self.zone_sets.get(self.enabled or "", [])
+        return [z for z in zones if z.zone_type == kind and z.contains(x, y)]
+
+    def _released_positions(self) -> list[tuple[float, float]]:
+        out = []
+        for n in self.nodes:
+            if not n.released or n.node_position is None:
+                break
+            out.append((n.node_position.x, n.node_position.y))
+        return out
+
     def _near(self, node: Node) -> bool:
         pos = node.node_position
         assert pos is not None  # checked in _unusable
@@ -413,8 +492,8 @@ class Vehicle:
         return (t[0] - self.x, t[1] - self.y) if t is not None else (0.0, 0.0)
 
     def _stop_distance(self) -> float:
-        """Metres to where it must stand: the next node where its path turns or its base
-        ends (nodes on a straight line are passed at speed)."""
+        """Metres to where it must stand: the next node where its path turns, its base ends
+        or a zone it may not enter begins (nodes on a straight line are passed at speed)."""
         x, y = self.x, self.y
         dist, heading = 0.0, None
         for n in self.nodes:
@@ -422,6 +501,8 @@ class Vehicle:
                 break
             pos = n.node_position
             assert pos is not None
+            if self.enabled is not None and not self._may_enter(pos.x, pos.y):
+                break  # a zone it may not enter (yet): it stands before it
             leg = math.hypot(pos.x - x, pos.y - y)
             if leg > 1e-6:
                 h = math.atan2(pos.y - y, pos.x - x)
@@ -507,6 +588,24 @@ class Vehicle:
     def _position(self) -> AgvPosition:
         return AgvPosition(x=self.x, y=self.y, theta=wrap(self.theta), map_id=self.map_id,
                            position_initialized=True)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ZoneShape:
+    """A zone of a zone set as the vehicle keeps it: id, type, polygon (map metres)."""
+
+    zone_id: str
+    zone_type: str
+    vertices: tuple[tuple[float, float], ...]
+
+    def contains(self, x: float, y: float) -> bool:
+        """Whether point (x, y) lies inside the polygon (ray casting; on an edge: either)."""
+        inside = False
+        pts = self.vertices
+        for (x1, y1), (x2, y2) in zip(pts, pts[1:] + pts[:1], strict=True):
+            if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
+                inside = not inside
+        return inside
 
 
 def _scopes(action: str) -> list[Literal["INSTANT", "NODE", "EDGE"]]:
