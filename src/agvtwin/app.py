@@ -19,6 +19,8 @@ from agvtwin.adapters.sim import InjectedFault, SimAdapter
 from agvtwin.adapters.vda5050.fleet import Vda5050Fleet
 from agvtwin.adapters.vda5050.mqtt import Broker, Client
 from agvtwin.adapters.vda5050.orders import INTERFACE
+from agvtwin.adapters.vda5050.restart import Takeover
+from agvtwin.adapters.vda5050.restart import takeover as take_over_from
 from agvtwin.floor.model import FloorModel
 from agvtwin.maneuver.trajectory import heading_of
 from agvtwin.sim.engine import Setup, SimOptions, Simulation
@@ -137,18 +139,30 @@ def build_fleet(
     number, else ``agv-1``, ``agv-2``, ... of the manufacturer heard first); the vehicles say
     where they are. The second layer runs in the master
     (:class:`~agvtwin.sim.master.MasterControl`), the same planner and services as with the
-    simulation; a history is stored, not continued from (the vehicles are where they are)."""
-    if history is not None and any(True for _ in history.events()):
-        raise HistoryError(
-            f"{history.target}: the history holds a run already; a real fleet starts a new one "
-            "(use a new database)"
-        )
+    simulation. Started on a history that holds a run (the master was stopped or killed),
+    it goes on from it (:mod:`agvtwin.adapters.vda5050.restart`): its time goes on from the
+    history's last, the missions delivered are not given again, and those the vehicles had
+    are settled from what each reports (delivered, carried on, or given again)."""
     names, vehicles = fleet_identities(scenario.fleet, agvs)
     setup, options, floor = resolve(scenario, base, agvs, duration, seed, planner)
+    stored = list(history.events()) if history is not None else []  # read once
+    takeover = None
+    if history is not None and stored:
+        known = history.info().get("duration")
+        if known is not None and known != options.duration:  # missions drawn as before
+            first, _, _ = resolve(scenario, base, agvs, float(known), seed, planner)
+            setup = replace(setup, missions=[m for m in first.missions
+                                             if m.release < options.duration])  # fmt: skip
+        everything = list(setup.missions)
+        setup, options, takeover = _take_over(history, stored, setup, options, scenario.name,
+                                              names)  # fmt: skip
     control = MasterControl(setup, options)
     sites = {s.name: s.parameters for s in scenario.stations if s.kind != "charger"}
     fleet = Vda5050Fleet(control, names, scenario.name, interface=interface, stations=sites,
                          vehicles=vehicles)  # fmt: skip
+    if takeover is not None:
+        control.by_id.update({m.id: m for m in everything})  # those done and those taken over
+        fleet.take_over(takeover)
     client = Client(broker, f"agvtwin-master-{os.getpid()}", on_message=fleet.receive,
                     subscriptions=fleet.subscriptions())  # fmt: skip
     fleet.publisher = client
@@ -158,10 +172,15 @@ def build_fleet(
     twin = Twin(floor, fleet, _chargers(scenario, setup), setup.params, services, None, history,
                 config)  # fmt: skip
     fleet.on_params = twin.use_params
+    if twin.resumed:  # what the new master does not go on with (its missions: see above)
+        lost = restart_events(twin.snapshot)
+        twin.record([e for e in lost if not isinstance(e, MissionWithdrawn | PauseChanged)])
     if history is not None:
+        runs = [*(takeover.runs if takeover is not None else ()), fleet.run]
         history.set_info(scenario=scenario.name, seed=options.seed, agvs=control.n,
                          duration=options.duration, battery_wh=setup.params.battery_wh,
-                         reserve=t.charging.reserve, fleet=str(broker))  # fmt: skip
+                         reserve=t.charging.reserve, fleet=str(broker),
+                         master_runs=sorted(runs))  # fmt: skip
     return App(scenario, floor, setup, None, fleet, twin, options, client.start, client.stop)
 
 
@@ -207,11 +226,11 @@ def restart_events(snap: TwinSnapshot) -> list[Event]:
     return out
 
 
-def _resume(
-    history: History, stored: list[Event], setup: Setup, options: SimOptions, scenario_name: str
-) -> tuple[Setup, SimOptions]:
-    """The setup and options that go on from the twin in ``history`` (its ``stored``
-    events)."""
+def _same_run(
+    history: History, stored: list[Event], options: SimOptions, scenario_name: str
+) -> TwinSnapshot:
+    """The twin in ``history`` (its ``stored`` events), checked to be of the same scenario
+    and seed, and short of ``options.duration``."""
     info = history.info()
     asked = {"scenario": scenario_name, "seed": options.seed}
     for key, value in asked.items():
@@ -227,6 +246,48 @@ def _resume(
             f"{history.target}: the history already reaches {snap.t:g} s; to go on, give a "
             f"duration beyond that (--duration)"
         )
+    return snap
+
+
+def _take_over(
+    history: History,
+    stored: list[Event],
+    setup: Setup,
+    options: SimOptions,
+    scenario_name: str,
+    names: Sequence[str],
+) -> tuple[Setup, SimOptions, Takeover]:
+    """The setup and options of a VDA 5050 master that goes on from an earlier run in
+    ``history`` (its ``stored`` events), and what it takes over: the AGVs start where the
+    twin last saw them, the missions delivered or given by then are not in the line."""
+    snap = _same_run(history, stored, options, scenario_name)
+    strangers = sorted(set(snap.agvs) - set(names))
+    if strangers:
+        raise HistoryError(
+            f"{history.target}: the history is of a fleet with {strangers[0]}, which this "
+            f"one ({', '.join(names)}) has not; use a new database or the same fleet"
+        )
+    takeover = take_over_from(stored, history.info().get("master_runs", []))
+    starts = list(setup.starts)
+    for k, name in enumerate(names):
+        agv = snap.agvs.get(name)
+        if agv is not None and agv.zone is not None:
+            starts[k] = agv.zone
+    done = takeover.delivered | takeover.given()
+    missions = [m for m in setup.missions if m.id not in done]
+    return (
+        replace(setup, starts=starts, missions=missions),
+        replace(options, start=snap.t),
+        takeover,
+    )
+
+
+def _resume(
+    history: History, stored: list[Event], setup: Setup, options: SimOptions, scenario_name: str
+) -> tuple[Setup, SimOptions]:
+    """The setup and options that go on from the twin in ``history`` (its ``stored``
+    events)."""
+    snap = _same_run(history, stored, options, scenario_name)
     names = [f"agv-{i + 1}" for i in range(len(setup.starts))]
     if set(snap.agvs) != set(names):
         raise HistoryError(

@@ -304,6 +304,67 @@ class MasterControl(SecondLayer, Closures):
         self.dirty[i] = True
         return None
 
+    # a master started again (agvtwin.adapters.vda5050.restart) --------------------------------
+
+    def hold_zones(self, i: int, zones: list[int]) -> list[int]:
+        """Absent AGV i holds ``zones`` too (a restarted master: the zones an earlier master
+        released to it, which it may still drive into), closed to the others until it is
+        heard; :meth:`rejoin` lets go of those it then does not stand in.
+
+        Returns:
+            the zones of those that another AGV holds or is queued for (not held).
+        """
+        assert self.absent[i], "only an absent AGV is given zones to hold"
+        r, taken = self.reservations, []
+        for v in zones:
+            if v in self.held[i]:
+                continue
+            if r.queue[v]:
+                taken.append(v)
+                continue
+            r.plan(i, v)
+            self.held[i].append(v)
+            self._absence_changed = True
+        return taken
+
+    def seen_at(self, i: int, x: float, y: float) -> None:
+        """Absent AGV i reports standing at ``(x, y)`` (grid frame) in a zone it holds: its
+        way is shown from there (it drives an earlier master's base)."""
+        v = self._vertex_at(x, y)
+        if v is not None and v in self.held[i]:
+            self.zone[i] = v
+
+    def take_out(self, mission: int) -> bool:
+        """Take a mission out of the line (released or not) before it is given; False when
+        it is not in the line (given already, or unknown)."""
+        for line in (self.waiting, self.future):
+            for m in line:
+                if m.id == mission:
+                    line.remove(m)
+                    return True
+        return False
+
+    def delivered_before(self, i: int, mission: int) -> None:
+        """AGV i delivered a mission under an earlier master (its state shows the drop done):
+        a notice, as for a delivery now."""
+        self.notices.append(Notice(self.t, i, "delivered", mission))
+
+    def give_again(self, i: int, mission: int) -> None:
+        """A mission AGV i had under an earlier master and never picked up: taken from it,
+        first in line again."""
+        self.waiting.appendleft(self.by_id[mission])
+        self.notices.append(Notice(self.t, i, "withdrawn", mission))
+
+    def carry_on(self, i: int, mission: int) -> None:
+        """AGV i carries a mission's load (picked up under an earlier master): it goes on to
+        the destination and drops it there."""
+        self.mission[i] = self.by_id[mission]
+        self.working[i] = True
+        self.phase[i] = 1
+        self.nearer_at[i] = self.t
+        self.dirty[i] = True
+        self.notices.append(Notice(self.t, i, "assigned", mission))
+
     # geometry -----------------------------------------------------------------------------------
 
     def _vertex_at(self, x: float, y: float) -> int | None:

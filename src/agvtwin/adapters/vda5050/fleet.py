@@ -45,6 +45,7 @@ from agvtwin.adapters.vda5050.common import parse_timestamp
 from agvtwin.adapters.vda5050.listener import StateMapper
 from agvtwin.adapters.vda5050.master import OrderSender, Publisher
 from agvtwin.adapters.vda5050.orders import INTERFACE, Headers, OrderTrack, topic
+from agvtwin.adapters.vda5050.restart import Takeover, action_id, new_order_id, run_stamp
 from agvtwin.adapters.vda5050.v2_0 import factsheet as v2_0_factsheet
 from agvtwin.adapters.vda5050.v2_0 import state as v2_0_state
 from agvtwin.adapters.vda5050.v2_1 import MAJOR, VERSION
@@ -248,6 +249,11 @@ class Vda5050Fleet:
         self._unknown: set[str] = set()
         self._due: set[int] = set()
         self._stations = {k: dict(v) for k, v in (stations or {}).items()}
+        self.run = run_stamp(wall())
+        """This run's stamp: in every order id, so that no two runs' orders are confused."""
+        self.takeover: Takeover | None = None
+        """What this master takes over from an earlier run on the same history (see
+        :meth:`take_over`), if anything."""
         for i in range(control.n):  # nobody is there until heard
             control.lost(i)
 
@@ -672,7 +678,8 @@ class Vda5050Fleet:
             raise OutOfRangeError(f"a batteryCharge of {charge:.3g} %, not a share of 0 to 100")
         v = s.velocity  # the pose until a visualization (optional in VDA 5050) says more
         speed = self._motion(a, pos.x, pos.y, v.vx if v else None, v.vy if v else None)
-        if s.order_id and s.order_id not in a.order_ids:
+        earlier = self.takeover is not None and self.takeover.previous(a.name, s.order_id)
+        if s.order_id and s.order_id not in a.order_ids and not earlier:
             self.figures.unknown_orders += 1
             if s.order_id != a.unknown_order:
                 log.warning("%s reports order %r, which the master never sent it", a.name,
@@ -687,6 +694,9 @@ class Vda5050Fleet:
             self._outbox.extend(self.mapper.state(self.now, a.name, s))
             return
         if a.lost:
+            if not self._take_over(a, s, x, y):  # it still drives an earlier master's base
+                self._outbox.extend(self.mapper.state(self.now, a.name, s))
+                return
             self._rejoin(a, s, x, y)
             if a.lost:
                 return
@@ -757,6 +767,68 @@ class Vda5050Fleet:
         if a.paused:
             self._instant(a.name, "startPause")
 
+    def take_over(self, takeover: Takeover) -> None:
+        """Go on from an earlier run of the master on this history
+        (:mod:`~agvtwin.adapters.vda5050.restart`): until heard, each AGV holds the zones it
+        held (closed to the others), its missions wait for it, an operator's pause stays,
+        and the distance it covered goes on from what the history says."""
+        self.takeover = takeover
+        for name, zones in takeover.held.items():
+            if name in self.agvs:
+                self._hold(self.agvs[name], zones, exact=False)
+        for m, (name, t) in takeover.finished.items():
+            self._carried[m] = (name, t)
+        for name, missions in takeover.carried.items():
+            self._carried.update({m: (name, None) for m in missions})
+        for name in takeover.paused & set(self.agvs):
+            self.agvs[name].paused = True
+        for name, e in takeover.last.items():
+            self.mapper.go_on(name, e.x, e.y, e.odometer_m)
+
+    def _take_over(self, a: _Agv, s: State, x: float, y: float) -> bool:
+        """A state from an AGV not heard since the master started again on its history
+        (:mod:`~agvtwin.adapters.vda5050.restart`): False while it drives the base of an
+        earlier run's order (the zones of that base stay closed to the others); then its
+        missions are settled (delivered, carried on, or given again) and it goes on to be
+        re-initialised (True; its order's horizon is cancelled)."""
+        takeover, control, i = self.takeover, self.control, a.index
+        if takeover is None:
+            return True
+        settled = takeover.settle(a.name, s)
+        if settled is None:
+            self._hold(a, takeover.zones_of(s))
+            control.seen_at(i, x, y)
+            return False
+        had = takeover.carried.get(a.name, [])
+        carried = [] if settled.carried is None else [settled.carried]
+        for m in (*settled.delivered, *carried):
+            if not control.take_out(m) and m not in had:
+                log.error("%s reports mission %d done, which was given again already", a.name,
+                          m)  # fmt: skip
+        for m in settled.delivered:
+            control.delivered_before(i, m)
+        if settled.carried is not None:
+            control.carry_on(i, settled.carried)
+        for m in settled.again:
+            control.give_again(i, m)
+        if s.battery_state.charging:  # the charging errand was the earlier master's
+            self._instant(a.name, "stopCharging")
+        if had or settled.delivered:
+            log.info("%s taken over: delivered %s, carries %s, given again %s", a.name,
+                     list(settled.delivered), settled.carried, list(settled.again))  # fmt: skip
+        self._notices()
+        return True
+
+    def _hold(self, a: _Agv, zones: Sequence[Zone], exact: bool = True) -> None:
+        """Absent AGV ``a`` holds these zones too (an earlier master released them to it;
+        not ``exact``: the history's count of them, which may reach beyond)."""
+        cols, to_vertex = self.control.cols, self.control.lattice.vertex_of_zone
+        vertices = [int(to_vertex[r * cols + c]) for r, c in zones]
+        taken = self.control.hold_zones(a.index, [v for v in vertices if v >= 0])
+        if taken and exact:
+            log.warning("%s may still drive into %s, which another AGV holds", a.name,
+                        ", ".join(str(self._zone(v)) for v in taken))  # fmt: skip
+
     def _give_up(self, a: _Agv, why: str) -> None:
         """No more orders for AGV ``a`` (it rejected :data:`REJECTIONS_IN_A_ROW` in a row)
         until it reconnects or sends a new factsheet: a fault in the twin, and its mission,
@@ -795,7 +867,7 @@ class Vda5050Fleet:
         if a.sender is None or a.stitch is None:
             assert a.headers is not None and a.manufacturer is not None
             a.orders += 1
-            order_id = f"{a.name}-{a.orders}"
+            order_id = new_order_id(a.name, self.run, a.orders)
             a.order_ids.add(order_id)
             start = Step(0, int(control.zone[i]))  # where it stands, before its base
             track = OrderTrack(order_id, self._zone(start.vertex))
@@ -828,10 +900,10 @@ class Vda5050Fleet:
         if kind is None or a.sender is None:
             return []
         assert step.dwell is not None
-        action_id = f"{a.sender.track.order_id}-{step.index}-{kind}"
+        order = a.sender.track.order_id
         if kind == "charge":
-            return [Action(action_type="startCharging", action_id=action_id,
-                           blocking_type="HARD")]  # fmt: skip
+            return [Action(action_type="startCharging", action_id=action_id(order, step.index,
+                           kind, None), blocking_type="HARD")]  # fmt: skip
         mission = self.control.by_id[step.dwell.mission]
         station = mission.destination if kind == "drop" else mission.origin
         values: dict[str, Value] = {**self._stations.get(station, {}),
@@ -842,7 +914,8 @@ class Vda5050Fleet:
         if spec is not None and spec.action_parameters is not None:  # what it says it takes
             keys = {p.key for p in spec.action_parameters}
             values = {k: v for k, v in values.items() if k in keys}
-        return [Action(action_type=kind, action_id=action_id, blocking_type="HARD",
+        return [Action(action_type=kind, action_id=action_id(order, step.index, kind, mission.id),
+                       blocking_type="HARD",
                        action_parameters=[ActionParameter(key=k, value=v)
                                           for k, v in values.items()])]  # fmt: skip
 

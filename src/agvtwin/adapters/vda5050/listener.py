@@ -81,6 +81,11 @@ class StateMapper:
         before.fatal = bool(fatal)
         return out
 
+    def go_on(self, name: str, x: float, y: float, odometer: float) -> None:
+        """AGV ``name`` was last seen at ``(x, y)`` having covered ``odometer`` metres (a
+        master started again on its history: the distance goes on from there)."""
+        self.seen[name] = _Seen(x, y, odometer)
+
     def connection(self, t: float, name: str, c: Connection) -> list[Event]:
         """The event of AGV ``name``'s connection message (once the twin knows it)."""
         if name not in self.seen:
