@@ -950,7 +950,7 @@ class Vda5050Fleet:
             a.way = way
             zones = control.lattice.zone_of_vertex[np.array(way)]
             path = tuple((int(z) // cols, int(z) % cols) for z in zones)
-            if path != a.path and a.headers is not None:
+            if path != a.path and a.name in self.mapper.seen:  # the twin knows it: a state
                 a.path = path
                 self._outbox.append(PathPlanned(t, a.name, path))
 
