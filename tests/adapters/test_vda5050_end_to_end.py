@@ -5,7 +5,8 @@ killed mid-run and it is marked CONNECTIONBROKEN while the others go on round it
 where it stopped it is re-initialised and works again; malformed JSON, a state that breaks
 the schema, an unknown serial number and a state that contradicts an order are refused while
 the fleet goes on; and after the broker is restarted both sides reconnect and every mission
-given out before is delivered, none twice."""
+given out before is delivered, none twice; while the broker is down (10 s) every vehicle
+is marked silent within its own limit and dispatched nothing until heard."""
 
 from __future__ import annotations
 
@@ -17,18 +18,20 @@ import time
 from collections import Counter
 from collections.abc import Callable, Iterator
 from contextlib import ExitStack, contextmanager
+from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
 import httpx
 import yaml
 
+from agvtwin.adapters.vda5050.fleet import silence_limit
 from agvtwin.adapters.vda5050.mosquitto import free_port, local_broker
 from agvtwin.adapters.vda5050.mqtt import Broker, Client
 from agvtwin.adapters.vda5050.orders import Headers, topic
 from agvtwin.adapters.vda5050.v2_1 import VERSION
 from agvtwin.adapters.vda5050.vehicle import Vehicle
-from agvtwin.twin.events import MissionAssigned, MissionFinished
+from agvtwin.twin.events import FaultRaised, MissionAssigned, MissionFinished, StateReported
 from agvtwin.twin.history import History
 from tests.adapters.conftest import need_mosquitto
 
@@ -186,13 +189,28 @@ def test_a_fleet_over_the_broker_survives_a_killed_agv_bad_messages_and_a_broker
         _wait("the fleet goes on", lambda: len(delivered()) >= count + 2, 60)
         given = {m["id"] for m in missions() if m["status"] != "waiting"}
 
-        # the broker restarts (on the same port): both sides reconnect, nothing is lost
+        # the broker is down for 10 s: every vehicle falls silent within its limit (agv-sim
+        # reports every second: 3 s, and the twin's cycle), then the broker restarts on the
+        # same port: both sides reconnect, nothing is lost, all deliver again
+        names = ("agv-1", "agv-2", "agv-3")
         first_broker.close()
-        time.sleep(1.0)
+        down = time.monotonic()
+
+        def all_silent() -> bool:
+            return all((agv(n)["fault"] or "").startswith("silent") for n in names)
+
+        _wait("every vehicle marked silent", all_silent, 12)
+        silent_after = time.monotonic() - down
+        time.sleep(max(0.0, 10.0 - (time.monotonic() - down)))
+        before = {n: len(delivered(n)) for n in names}
         with local_broker(port):
             assert all(p.poll() is None for p in procs if p is not sim2), "a process ended"
+            _wait("every vehicle heard again",
+                  lambda: not any(agv(n)["fault"] for n in names), 30)  # fmt: skip
             _wait("every mission given out before the restart delivered",
                   lambda: given <= set(delivered()), 150)  # fmt: skip
+            _wait("every vehicle delivers again",
+                  lambda: all(len(delivered(n)) > before[n] for n in names), 150)  # fmt: skip
             assert agv("agv-1")["connected"] and agv("agv-3")["connected"]
     served.close()
     log = (tmp_path / "serve.log").read_text()
@@ -202,3 +220,27 @@ def test_a_fleet_over_the_broker_survives_a_killed_agv_bad_messages_and_a_broker
     finished = Counter(e.mission for e in events if isinstance(e, MissionFinished))
     assert finished and max(finished.values()) == 1, "a mission was delivered twice"
     assert {e.mission for e in events if isinstance(e, MissionAssigned)} >= given
+    # each vehicle marked silent within its own limit (its rhythm, as the master judges it:
+    # the longest gap between its recent states, 1 s at least, and a quarter more, 2 s at
+    # least), give or take the twin's 1 s cycle; none dispatched to until heard again
+    heard: dict[str, list[float]] = {n: [] for n in names}
+    silent: set[str] = set()
+    delays = {}
+    for e in events:
+        if isinstance(e, StateReported):
+            heard[e.agv].append(e.t)
+            silent.discard(e.agv)
+        elif isinstance(e, FaultRaised) and e.reason.startswith("silent"):
+            times = heard[e.agv][-51:]
+            gaps = [b - a for a, b in pairwise(times)]
+            delays[e.agv] = e.t - times[-1]
+            assert delays[e.agv] <= silence_limit(max([1.0, *gaps])) + 1.5, (e, gaps[-5:])
+            silent.add(e.agv)
+        elif isinstance(e, MissionAssigned):
+            assert e.agv not in silent, f"mission {e.mission} given to {e.agv} while silent"
+    assert set(delays) >= set(names)
+    print(
+        f"all 3 marked silent {silent_after:.1f} s after the broker went down, each "
+        + ", ".join(f"{n} {d:.1f} s" for n, d in sorted(delays.items()))
+        + " after its last state"
+    )
