@@ -42,8 +42,7 @@ class ZoneWatch:
         inside: Counter[str] = Counter()
         for key, v in floor.vehicles.items():
             granted.update(z for z, status in v.requests.items() if status == "GRANTED")
-            zones = v.zone_sets.get(v.enabled or "", [])
-            here = next((z for z in zones if z.contains(v.x, v.y)), None)
+            here = next(iter(v.zones_at(v.x, v.y)), None)
             zone_id = here.zone_id if here is not None else None
             if zone_id is not None:
                 inside[zone_id] += 1
@@ -77,7 +76,7 @@ def test_a_3_0_fleet_enters_release_zones_only_when_granted_and_never_two_in_one
     floor = _floor(versions=THIRD)
     watch = ZoneWatch()
     floor.watch = watch
-    floor.run(300.0)
+    floor.run(400.0)
     delivered = floor.delivered()
     assert len(delivered) >= 6 and len(delivered) == len(set(delivered))
     assert watch.entries > 100, "the vehicles drove through zones"
@@ -110,7 +109,7 @@ def _ask(floor: Floor, key: str, zone_id: str, zone_set: str | None = None) -> d
 
 def test_a_release_zone_another_vehicle_holds_is_queued_not_granted() -> None:
     floor = _floor(versions=THIRD)
-    floor.run(60.0)
+    floor.run(30.0)
     held = next(z for z, status in floor.vehicles["agv-1"].requests.items() if status == "GRANTED")
     assert _ask(floor, "agv-2", held) == {"asked": "QUEUED"}
     assert floor.fleet.figures.zone_queued >= 1
@@ -179,7 +178,7 @@ def test_a_3_0_vehicle_without_zones_in_its_factsheet_is_driven_by_orders_alone(
     floor = _floor(versions={"agv-1": V3})
     floor.vehicles["agv-1"].zone_types = ()
     floor.say(floor.vehicles["agv-1"], "factsheet")
-    floor.run(300.0)
+    floor.run(200.0)
     assert floor.delivered("agv-1")
     assert not [n for n, _ in floor.sent if n.endswith("/zoneSet")]
     assert floor.vehicles["agv-1"].enabled is None

@@ -72,6 +72,8 @@ ORDER_WARNINGS = ("validationError", "orderError", "orderUpdateError")
 """The warnings an accepted order ends (section 6.6.4)."""
 INSTANT = ("startPause", "stopPause", "cancelOrder", "startCharging", "stopCharging",
            "initPosition", "stateRequest", "factsheetRequest")  # fmt: skip
+CELL = 1.0
+"""Metres per cell of the index that finds the zones a point lies in."""
 NODE = ("pick", "drop", "startCharging", "stopCharging")
 """Actions it does on nodes: load handling takes the action's ``duration`` parameter in
 seconds (0 without one); it drives on when they are done (blocking HARD)."""
@@ -132,6 +134,8 @@ class Vehicle:
     """Its RELEASE zone requests: zone id -> REQUESTED or GRANTED (it enters when granted)."""
     instant_ids: set[str] = field(default_factory=set)
     """The ids of the instant actions among its actions (3.0 reports them apart)."""
+    _grid: dict[tuple[int, int], list[ZoneShape]] = field(default_factory=dict, repr=False)
+    """The enabled set's zones by the cells of :data:`CELL` metres their bounds touch."""
 
     # what arrives ---------------------------------------------------------------------------
 
@@ -405,6 +409,12 @@ class Vehicle:
         self.enabled = zone_set_id
         for old in [k for k in self.zone_sets if k != zone_set_id]:
             del self.zone_sets[old]  # one set per map: the others are of no use to it
+        self._grid = {}
+        for z in self.zone_sets[zone_set_id]:
+            xs, ys = [p[0] for p in z.vertices], [p[1] for p in z.vertices]
+            for cx in range(math.floor(min(xs) / CELL), math.floor(max(xs) / CELL) + 1):
+                for cy in range(math.floor(min(ys) / CELL), math.floor(max(ys) / CELL) + 1):
+                    self._grid.setdefault((cx, cy), []).append(z)
         self.requests = {z: s for z, s in self.requests.items() if self._zone(z) is not None}
         return True
 
@@ -436,9 +446,13 @@ class Vehicle:
         return next((z for z in self.zone_sets.get(self.enabled or "", []) if z.zone_id == zone_id),
                     None)  # fmt: skip
 
+    def zones_at(self, x: float, y: float) -> list[ZoneShape]:
+        """The zones of its enabled set that (x, y) lies in."""
+        near = self._grid.get((math.floor(x / CELL), math.floor(y / CELL)), [])
+        return [z for z in near if z.contains(x, y)]
+
     def _zones_at(self, x: float, y: float, kind: str) -> list[ZoneShape]:
-        zones = self.zone_sets.get(self.enabled or "", [])
-        return [z for z in zones if z.zone_type == kind and z.contains(x, y)]
+        return [z for z in self.zones_at(x, y) if z.zone_type == kind]
 
     def _released_positions(self) -> list[tuple[float, float]]:
         out = []
