@@ -113,6 +113,7 @@ def _floor(
     versions: dict[str, str] | None = None,
     parameters: dict[str, str] | None = None,
     names: list[str] | None = None,
+    factsheets: bool = True,
 ) -> Floor:
     """The scenario's floor and fleet; ``parameters`` go with every station's pick and drop;
     ``names`` (default: serial numbers) are the vehicles' in the twin, each known by its
@@ -131,7 +132,7 @@ def _floor(
     floor.fleet = Vda5050Fleet(MasterControl(setup, options), keys, spec.name, floor,
                                clock=lambda: floor.t, stations=stations,
                                vehicles=pairs)  # fmt: skip
-    for v in vehicles:
+    for v in vehicles if factsheets else []:
         floor.say(v, "factsheet")
     return floor
 
@@ -177,6 +178,16 @@ def test_each_vehicle_is_written_to_in_the_version_it_announces():
         seen[want] += 1
     assert seen["2.0.0"] > 10 and seen["2.1.0"] > 10
     assert floor.delivered("agv-1") and floor.fleet.figures.rejections == 0
+
+
+def test_a_vehicle_heard_without_a_factsheet_is_asked_for_it_once_and_its_factsheet_used():
+    floor = _floor(factsheets=False, parameters={"stationType": "floor"})
+    floor.run(20.0)
+    asked = [n for n, p in floor.sent
+             if n.endswith("/instantActions") and b"factsheetRequest" in p]  # fmt: skip
+    assert len(asked) == 8  # one each, not one per state
+    assert set(floor.fleet._factsheets) == set(floor.vehicles)
+    assert floor.fleet.figures.messages["factsheet"] == 8
 
 
 def test_a_vehicle_of_a_major_version_the_master_does_not_speak_is_refused_not_driven():

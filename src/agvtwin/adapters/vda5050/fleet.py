@@ -169,6 +169,8 @@ class _Agv:
     behind: dict[str, tuple[int, int]] = field(default_factory=dict)
     order_ids: set[str] = field(default_factory=set)
     unknown_order: str | None = None
+    factsheet_asked: bool = False
+    """A ``factsheetRequest`` went to it (since it last came ONLINE)."""
     zones: bool = False
     """Given the floor's zones (a 3.0 vehicle whose factsheet lists RELEASE and BLOCKED)."""
     zone_limit: int | None = None
@@ -531,6 +533,7 @@ class Vda5050Fleet:
                 self._identify(a, manufacturer, s.version, s.manufacturer, s.serial_number, major)
                 if self._fresh(a, kind, s.header_id):
                     self._state(a, manufacturer, s)
+                    self._ask_factsheet(a)
                     if s3 is not None and not a.lost:
                         self._zone_requests(a, s3)
             elif kind == "connection":
@@ -647,6 +650,7 @@ class Vda5050Fleet:
         self._outbox.extend(self.mapper.connection(self.now, a.name, c))
         if c.connection_state == "ONLINE" and a.online is False:
             self._forgive(a, "it reconnected")
+            a.factsheet_asked = False  # a vehicle back may have changed: ask again if needed
         a.online = c.connection_state == "ONLINE"
         if c.connection_state == "ONLINE" and a.headers is None and a.manufacturer is not None:
             # online, and no state heard yet (e.g. sent before the master subscribed: the
@@ -997,6 +1001,15 @@ class Vda5050Fleet:
             message.encode())  # fmt: skip
         (self.publisher or _NOWHERE).publish(self._topic(a, "instantActions"), payload,
                                              "instantActions")  # fmt: skip
+
+    def _ask_factsheet(self, a: _Agv) -> None:
+        """Ask a vehicle heard without a factsheet for one, once (it may publish its factsheet
+        only when asked: 2.1 and 3.0 section 6.10), so that its limits, actions and zones
+        are known."""
+        if a.name in self._factsheets or a.factsheet_asked or a.headers is None:
+            return
+        a.factsheet_asked = True
+        self._instant(a.name, "factsheetRequest")
 
     def _third(self, a: _Agv) -> bool:
         """Whether AGV ``a`` speaks VDA 5050 3.0."""
