@@ -212,3 +212,18 @@ def test_a_hibernating_3_0_vehicle_is_planned_round_not_faulted() -> None:
     assert floor.fleet.figures.refused == 0
     events = [e for e in floor.fleet.poll() if isinstance(e, ConnectionChanged)]
     assert [(e.agv, e.connected) for e in events] == [("agv-4", False)]
+
+
+def test_a_3_0_vehicles_finished_instant_actions_are_cleared_once_a_few_are_kept() -> None:
+    floor = _floor(versions=THIRD)
+    floor.run(5.0)
+    for _ in range(6):  # twelve instant actions, each FINISHED at once
+        floor.fleet.pause("agv-1", True)
+        floor.run(0.5)
+        floor.fleet.pause("agv-1", False)
+        floor.run(0.5)
+    cleared = [n for n, p in floor.sent
+               if n.endswith("agv-1/instantActions") and b"clearInstantActions" in p]  # fmt: skip
+    assert len(cleared) == 1  # once, not on every state after
+    v = floor.vehicles["agv-1"]
+    assert len(v.instant_ids) < 10 and not v.paused

@@ -89,6 +89,8 @@ STATE_INTERVAL = 30.0
 REJECTIONS_IN_A_ROW = 3
 """Orders a vehicle may reject in a row before the master stops sending it any (its mission,
 if not picked up yet, goes to another vehicle; the twin raises a fault)."""
+CLEAR_AFTER = 10
+"""Finished instant actions a 3.0 vehicle may keep in its state before the master clears them."""
 HEADER_RESTART = 5
 """Messages in a row whose ``headerId`` is behind the last one, counting up again, after
 which the vehicle is taken to have restarted without saying so on ``connection``."""
@@ -169,6 +171,8 @@ class _Agv:
     behind: dict[str, tuple[int, int]] = field(default_factory=dict)
     order_ids: set[str] = field(default_factory=set)
     unknown_order: str | None = None
+    cleared_at: float = -math.inf
+    """When it was last sent ``clearInstantActions`` (3.0)."""
     factsheet_asked: bool = False
     """A ``factsheetRequest`` went to it (since it last came ONLINE)."""
     zones: bool = False
@@ -534,6 +538,8 @@ class Vda5050Fleet:
                 if self._fresh(a, kind, s.header_id):
                     self._state(a, manufacturer, s)
                     self._ask_factsheet(a)
+                    if s3 is not None:
+                        self._clear_instant_actions(a, s3)
                     if s3 is not None and not a.lost:
                         self._zone_requests(a, s3)
             elif kind == "connection":
@@ -1001,6 +1007,16 @@ class Vda5050Fleet:
             message.encode())  # fmt: skip
         (self.publisher or _NOWHERE).publish(self._topic(a, "instantActions"), payload,
                                              "instantActions")  # fmt: skip
+
+    def _clear_instant_actions(self, a: _Agv, s: v3_state.State) -> None:
+        """Have a 3.0 vehicle forget its finished instant actions once a few are kept (it
+        keeps them all until ``clearInstantActions``, which the specification recommends the
+        fleet control sends as soon as it practically can: 3.0 section 7.8), at most every
+        10 s."""
+        done = sum(x.action_status in DONE_STATES for x in s.instant_action_states)
+        if done >= CLEAR_AFTER and self.now - a.cleared_at >= 10.0:
+            a.cleared_at = self.now
+            self._instant(a.name, "clearInstantActions")
 
     def _ask_factsheet(self, a: _Agv) -> None:
         """Ask a vehicle heard without a factsheet for one, once (it may publish its factsheet

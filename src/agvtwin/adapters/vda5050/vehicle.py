@@ -71,7 +71,7 @@ def wrap(angle: float) -> float:
 ORDER_WARNINGS = ("validationError", "orderError", "orderUpdateError")
 """The warnings an accepted order ends (section 6.6.4)."""
 INSTANT = ("startPause", "stopPause", "cancelOrder", "startCharging", "stopCharging",
-           "initPosition", "stateRequest", "factsheetRequest")  # fmt: skip
+           "initPosition", "stateRequest", "factsheetRequest", "clearInstantActions")  # fmt: skip
 CELL = 1.0
 """Metres per cell of the index that finds the zones a point lies in."""
 NODE = ("pick", "drop", "startCharging", "stopCharging")
@@ -208,6 +208,12 @@ class Vehicle:
                 status, error = self._init_position(a)
             elif a.action_type == "factsheetRequest":
                 send.add("factsheet")
+            elif a.action_type == "clearInstantActions":  # 3.0's: 2.x has no list to clear
+                done = [k for k in self.instant_ids if k in self.actions
+                        and self.actions[k].action_status in ("FINISHED", "FAILED")]  # fmt: skip
+                for k in done:
+                    del self.actions[k]
+                    self.instant_ids.discard(k)
             elif a.action_type == "enableZoneSet" and self.zone_types:
                 wanted = {p.key: p.value for p in a.action_parameters or []}.get("zoneSetId")
                 if not self.enable_zone_set(str(wanted)):
