@@ -4,6 +4,8 @@ master's 2.1 orders and instant actions go out as valid 3.0."""
 
 from __future__ import annotations
 
+import json
+
 from agvtwin.adapters.vda5050.orders import Headers, OrderTrack
 from agvtwin.adapters.vda5050.v2_1.instant_actions import InstantActions
 from agvtwin.adapters.vda5050.v2_1.order import Action, ActionParameter
@@ -77,3 +79,17 @@ def test_the_masters_orders_and_instant_actions_go_out_as_valid_3_0_and_read_bac
     i3 = bridge.instant_actions_out(message)
     _valid("3.0.0", "instantActions", i3.wire())
     assert i3.actions[0].blocking_type == "NONE"
+
+
+def test_a_3_0_edge_state_with_a_bare_trajectory_and_the_robots_outline_are_read() -> None:
+    s3 = _state()
+    wire = s3.wire()
+    wire["edgeStates"][0]["trajectory"] = {"controlPoints": [{"x": 0.0, "y": 0.0},
+                                                             {"x": 1.0, "y": 0.0}]}  # fmt: skip
+    s = bridge.state_in(state30.State.model_validate_json(json.dumps(wire)))
+    assert [e.edge_id for e in s.edge_states] == [e.edge_id for e in s3.edge_states]
+    f3 = _factsheet()
+    f = bridge.factsheet_in(f3)
+    outlines = f3.mobile_robot_geometry.envelopes2d or []
+    assert outlines and [len(e.polygon_points) for e in f.agv_geometry.envelopes2d or []] == [
+        len(e.vertices) for e in outlines]  # fmt: skip

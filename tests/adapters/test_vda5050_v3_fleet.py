@@ -9,10 +9,15 @@ from __future__ import annotations
 import json
 from collections import Counter
 
-from agvtwin.adapters.vda5050.agv_sim import speak
+from agvtwin.adapters.vda5050.agv_sim import fleet_from_scenario, speak
+from agvtwin.adapters.vda5050.fleet import REJECTIONS_IN_A_ROW
 from agvtwin.adapters.vda5050.orders import Headers, topic
+from agvtwin.adapters.vda5050.v2_1.order import Order
+from agvtwin.adapters.vda5050.v2_1.state import Error
 from agvtwin.adapters.vda5050.v3_0.connection import Connection as Connection30
 from agvtwin.adapters.vda5050.v3_0.order import Order as Order30
+from agvtwin.adapters.vda5050.vehicle import Vehicle
+from agvtwin.sim.scenario import find_scenario
 from agvtwin.twin.events import ConnectionChanged
 from tests.adapters.test_vda5050_fleet import Floor, _floor
 from tests.adapters.test_vda5050_messages import _valid
@@ -128,12 +133,14 @@ def test_blocked_zones_follow_the_twins_closures() -> None:
     floor = _floor(versions=THIRD)
     watch = ZoneWatch()
     floor.watch = watch
-    floor.run(120.0)
     fleet = floor.fleet
-    # close a zone of the floor that lies on a vehicle's way, then open it again
-    ways = fleet.control.ways()
-    way = max(ways, key=len)
-    zone = fleet._zone(way[len(way) // 2])
+    ahead: list[int] = []
+    while not ahead and floor.t < 600.0:  # until a vehicle has a way ahead of it
+        floor.run(5.0)
+        held = {v for zones in fleet.control.held for v in zones}
+        ahead = [v for way in fleet.control.ways() for v in way if v not in held]
+    # close a zone on a vehicle's way that no vehicle holds, then open it again
+    zone = fleet._zone(ahead[len(ahead) // 2])
     first = {k: v.enabled for k, v in floor.vehicles.items()}
     fleet.close_zones({zone})
     watch.blocked_since = floor.t
@@ -200,18 +207,35 @@ def test_3_0_orders_name_no_edge_ends_and_read_back_as_the_master_planned() -> N
     assert first.allowed_deviation_xy.a == first.allowed_deviation_xy.b > 0
 
 
-def test_a_hibernating_3_0_vehicle_is_planned_round_not_faulted() -> None:
+def test_a_hibernating_3_0_vehicle_is_planned_round_and_gets_a_new_order_on_waking() -> None:
     floor = _floor(versions=THIRD)
     floor.run(30.0)
     v = floor.vehicles["agv-4"]
-    c = Connection30(**Headers(V3, v.manufacturer, v.serial).next("connection"),
-                     connection_state="HIBERNATING")  # fmt: skip
-    floor.fleet.receive(topic("uagv", "v3", v.manufacturer, v.serial, "connection"), c.encode())
-    floor.fleet.take_in()
+    headers = Headers(V3, v.manufacturer, v.serial)
+
+    def connection(state: str) -> None:
+        c = Connection30(**headers.next("connection"), connection_state=state)  # type: ignore[arg-type]
+        floor.fleet.receive(topic("uagv", "v3", v.manufacturer, v.serial, "connection"),
+                            c.encode())  # fmt: skip
+        floor.fleet.take_in()
+
+    def orders() -> set[str]:
+        return {Order30.decode(p).order_id for n, p in floor.sent if n.endswith("agv-4/order")}
+
+    floor.off.add("agv-4")  # it sleeps: no states; its order is cleared (6.6.7), its id kept
+    v.nodes, v.edges = [], []
+    connection("HIBERNATING")
     assert floor.fleet.agvs["agv-4"].lost
     assert floor.fleet.figures.refused == 0
     events = [e for e in floor.fleet.poll() if isinstance(e, ConnectionChanged)]
     assert [(e.agv, e.connected) for e in events] == [("agv-4", False)]
+    floor.run(5.0)
+    before = orders()
+    floor.off.discard("agv-4")
+    connection("ONLINE")
+    floor.run(10.0)
+    assert not floor.fleet.agvs["agv-4"].lost
+    assert orders() - before, "no new order: an update of the order it no longer has"
 
 
 def test_a_3_0_vehicles_finished_instant_actions_are_cleared_once_a_few_are_kept() -> None:
@@ -227,3 +251,45 @@ def test_a_3_0_vehicles_finished_instant_actions_are_cleared_once_a_few_are_kept
     assert len(cleared) == 1  # once, not on every state after
     v = floor.vehicles["agv-1"]
     assert len(v.instant_ids) < 10 and not v.paused
+
+
+class Unreachable(Vehicle):
+    """A 3.0 vehicle that finds no route for any order: NO_ROUTE_TO_TARGET, naming no order
+    (3.0, 6.1.4.8: reported until it accepts a new order)."""
+
+    def receive_order(self, order: Order) -> None:
+        self.errors = [Error(error_type="NO_ROUTE_TO_TARGET", error_level="WARNING")]
+
+
+def test_a_3_0_vehicle_refusing_orders_with_errors_that_name_no_order_is_given_up() -> None:
+    path = find_scenario("factory-twin")
+    vehicles = fleet_from_scenario(path)
+    v = vehicles[0]
+    vehicles[0] = Unreachable(v.serial, v.x, v.y, v.theta, v.map_id, v.params, v.charge,
+                              v.chargers, v.manufacturer)  # fmt: skip
+    floor = _floor(vehicles=vehicles, versions=THIRD)
+    floor.run(120.0)
+    f = floor.fleet.figures
+    assert f.rejections == REJECTIONS_IN_A_ROW and f.given_up == 1  # no endless resend
+    orders = [n for n, _ in floor.sent if n.endswith("agv-1/order")]
+    assert len(orders) < 20
+    assert floor.fleet.agvs["agv-1"].refusing.startswith("NO_ROUTE_TO_TARGET")
+
+
+def test_a_closed_zone_a_vehicle_holds_is_blocked_only_once_it_is_let_go_of() -> None:
+    floor = _floor(versions=THIRD)
+    floor.run(30.0)
+    fleet, control = floor.fleet, floor.fleet.control
+    i = next(k for k in range(control.n) if control.held[k] and control.mission[k] is not None)
+    name = fleet._names[i]
+    v = control.held[i][0]  # where it stands, on its way to a station
+    zone = fleet._zone(v)
+    fleet.close_zones({zone})
+    floor.run(1.0)
+    vehicle = floor.vehicles[name]
+    kinds = {z.zone_id: z.zone_type for z in vehicle.zone_sets[vehicle.enabled or ""]}
+    assert kinds[f"zone-{zone[0]}-{zone[1]}"] == "RELEASE"  # not BLOCKED under it
+    floor.run(120.0)
+    assert v not in control.held[i]  # it has left
+    kinds = {z.zone_id: z.zone_type for z in vehicle.zone_sets[vehicle.enabled or ""]}
+    assert kinds[f"blocked-{zone[0]}-{zone[1]}"] == "BLOCKED"

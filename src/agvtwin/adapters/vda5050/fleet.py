@@ -171,6 +171,10 @@ class _Agv:
     behind: dict[str, tuple[int, int]] = field(default_factory=dict)
     order_ids: set[str] = field(default_factory=set)
     unknown_order: str | None = None
+    instant_limit: int | None = None
+    """The most instant action states its state holds (3.0's factsheet), if it says."""
+    hibernated: bool = False
+    """It went HIBERNATING (3.0), which clears its order, and is not heard since."""
     cleared_at: float = -math.inf
     """When it was last sent ``clearInstantActions`` (3.0)."""
     factsheet_asked: bool = False
@@ -181,6 +185,10 @@ class _Agv:
     zone_set: str | None = None
     """The zone set last sent to it (None: none yet)."""
     zone_set_sent_at: float = -math.inf
+    enable_sent_at: float | None = None
+    """When ``enableZoneSet`` for that set went (None: not yet)."""
+    requests: list[v3_state.ZoneRequest] = field(default_factory=list)
+    """Its zone requests, as its last state stated them."""
     answers: dict[str, tuple[str, float]] = field(default_factory=dict)
     """Its zone requests answered: request id -> (grant type, when last sent)."""
     inside: set[str] = field(default_factory=set)
@@ -291,6 +299,9 @@ class Vda5050Fleet:
         self._due: set[int] = set()
         self._stations = {k: dict(v) for k, v in (stations or {}).items()}
         self._closed: frozenset[Zone] = frozenset()
+        """The free zones the twin has closed."""
+        self._blocked: frozenset[Zone] = frozenset()
+        """Those the 3.0 vehicles' zone set has BLOCKED (those no vehicle holds)."""
         self._zone_sets = 0
         self.run = run_stamp(wall())
         """This run's stamp: in every order id and zone set id, so that no two runs' orders or
@@ -333,6 +344,10 @@ class Vda5050Fleet:
         self._notices()
         self._orders(control.take_changed())
         self._paths()
+        self._refresh_zones()
+        for a in self.agvs.values():  # a zone come free is granted now, not at the next state
+            if any(r.request_status == "REQUESTED" for r in a.requests):
+                self._answer_zones(a)
 
     def take_in(self) -> None:
         """Apply the messages that arrived (states, connections, factsheets), at the wall
@@ -393,13 +408,8 @@ class Vda5050Fleet:
         replanned = [self._names[i] for i in control.close_zones(closed)]
         self._orders(control.take_changed())
         self._paths()
-        free = frozenset(z for z in zones if control.lattice.vertex_of_zone[z[0] * control.cols
-                                                                          + z[1]] >= 0)  # fmt: skip
-        if free != self._closed:  # the 3.0 vehicles' BLOCKED zones change: a new zone set
-            self._closed = free
-            self._zone_sets += 1
-            for agv in self.agvs.values():
-                self._send_zones(agv)
+        self._closed = frozenset(z for z in zones if self._vertex_of(f"zone-{z[0]}-{z[1]}") >= 0)
+        self._refresh_zones()  # the 3.0 vehicles' BLOCKED zones
         return replanned
 
     def send_to_charger(self, agv: str, charger: str, until_wh: float, seconds: float) -> None:
@@ -540,11 +550,13 @@ class Vda5050Fleet:
                     self._ask_factsheet(a)
                     if s3 is not None:
                         self._clear_instant_actions(a, s3)
-                    if s3 is not None and not a.lost:
+                    if s3 is not None:  # absent too: a vehicle taken over drives its base
                         self._zone_requests(a, s3)
             elif kind == "connection":
-                c = bridge.connection_in(v3_connection.Connection.decode(payload)) if third else (
-                    Connection.decode(payload))  # fmt: skip
+                c3 = v3_connection.Connection.decode(payload) if third else None
+                c = bridge.connection_in(c3) if c3 is not None else Connection.decode(payload)
+                if c3 is not None and c3.connection_state == "HIBERNATING":
+                    a.hibernated = True  # its order is cleared (3.0, 6.6.7): a new one on waking
                 self._identify(a, manufacturer, c.version, c.manufacturer, c.serial_number, major)
                 a.header_ids.clear()  # a reconnection: its counters may begin anew
                 a.behind.clear()
@@ -559,6 +571,7 @@ class Vda5050Fleet:
                     zones = bridge.supported_zones(f3) if f3 is not None else []
                     a.zones = all(z in zones for z in SUPPORTED)
                     a.zone_limit = bridge.zone_limit(f3) if f3 is not None else None
+                    a.instant_limit = bridge.instant_limit(f3) if f3 is not None else None
                     self._factsheet(a, f)
                     self._send_zones(a)
             elif kind == "visualization":
@@ -657,6 +670,7 @@ class Vda5050Fleet:
         if c.connection_state == "ONLINE" and a.online is False:
             self._forgive(a, "it reconnected")
             a.factsheet_asked = False  # a vehicle back may have changed: ask again if needed
+            a.answers.clear()  # its request ids may begin anew
         a.online = c.connection_state == "ONLINE"
         if c.connection_state == "ONLINE" and a.headers is None and a.manufacturer is not None:
             # online, and no state heard yet (e.g. sent before the master subscribed: the
@@ -777,7 +791,7 @@ class Vda5050Fleet:
                 return
         sender = a.sender
         if sender is not None:
-            sender.heard(s)
+            sender.heard(s, self.now)
             sender.tick(self.now)
             if sender.rejected is not None:
                 self.figures.rejections += 1
@@ -819,13 +833,13 @@ class Vda5050Fleet:
 
     def _rejoin(self, a: _Agv, s: State, x: float, y: float) -> None:
         """A state from an AGV the control has as absent: go on, or begin afresh."""
-        keep = a.sender is not None and s.order_id == a.sender.track.order_id
+        keep = a.sender is not None and s.order_id == a.sender.track.order_id and not a.hibernated
         if not keep and s.node_states:  # it still runs an order of ours from before
             if not a.cancelling:
                 a.cancelling = True
                 self._instant(a.name, "cancelOrder")
             return
-        a.cancelling = False
+        a.cancelling, a.hibernated = False, False
         problem = self.control.rejoin(a.index, x, y, keep)
         if problem is not None:
             if problem != a.problem:
@@ -1000,7 +1014,8 @@ class Vda5050Fleet:
         a.instant_ids += 1
         given = [ActionParameter(key=k, value=v) for k, v in (parameters or {}).items()]
         message = InstantActions(**a.headers.next("instantActions"), actions=[Action(
-            action_type=kind, action_id=f"{a.serial}-{kind}-{a.instant_ids}", blocking_type="NONE",
+            action_type=kind, action_id=f"{a.serial}-{kind}-{self.run}-{a.instant_ids}",
+            blocking_type="NONE",
             action_parameters=given or None,
         )])  # fmt: skip
         payload = bridge.instant_actions_out(message).encode() if self._third(a) else (
@@ -1014,7 +1029,8 @@ class Vda5050Fleet:
         fleet control sends as soon as it practically can: 3.0 section 7.8), at most every
         10 s."""
         done = sum(x.action_status in DONE_STATES for x in s.instant_action_states)
-        if done >= CLEAR_AFTER and self.now - a.cleared_at >= 10.0:
+        limit = CLEAR_AFTER if a.instant_limit is None else min(CLEAR_AFTER, a.instant_limit // 2)
+        if done >= max(1, limit) and self.now - a.cleared_at >= 10.0:
             a.cleared_at = self.now
             self._instant(a.name, "clearInstantActions")
 
@@ -1042,9 +1058,28 @@ class Vda5050Fleet:
 
     # zones (VDA 5050 3.0) ---------------------------------------------------------------------
 
+    def _refresh_zones(self) -> None:
+        """A new zone set for the 3.0 vehicles that take zones when the zones to be BLOCKED
+        change: those the twin closed, but not one a vehicle holds (it stands in it, or its
+        released base runs through it: a vehicle may not enter a BLOCKED zone nor stay in
+        one, 6.4, and a base cannot be taken back), which is BLOCKED once let go of."""
+        if not any(a.zones for a in self.agvs.values()):
+            return
+        control = self.control
+        held: set[Zone] = set()
+        for zones in control.held:
+            held.update(self._zone(v) for v in zones)
+        blocked = frozenset(self._closed - held)
+        if blocked != self._blocked:
+            self._blocked = blocked
+            self._zone_sets += 1
+        for a in self.agvs.values():
+            self._send_zones(a)
+
     def _send_zones(self, a: _Agv) -> None:
-        """Give a 3.0 vehicle that takes zones the floor's current zone set and enable it
-        (a set never changes: closures that change make a new one, :meth:`close_zones`)."""
+        """Give a 3.0 vehicle that takes zones the floor's current zone set (a set never
+        changes: a change of the BLOCKED zones makes a new one, :meth:`_refresh_zones`); it
+        is enabled once the vehicle reports it stored (:meth:`_zone_requests`)."""
         if not a.zones or a.headers is None or a.manufacturer is None:
             return
         set_id = f"{self.map_id}-{self.run}-{self._zone_sets}"
@@ -1053,7 +1088,7 @@ class Vda5050Fleet:
         control = self.control
         free = [(int(z) // control.cols, int(z) % control.cols)
                 for z in control.lattice.zone_of_vertex.tolist()]  # fmt: skip
-        zones = zone_set(control.geometry, free, set(self._closed), self.map_id, set_id)
+        zones = zone_set(control.geometry, free, set(self._blocked), self.map_id, set_id)
         if a.zone_limit is not None and len(zones.zones) > a.zone_limit:
             log.warning("%s takes at most %d zones per set, the floor has %d: it gets orders "
                         "alone, without zones", a.name, a.zone_limit, len(zones.zones))  # fmt: skip
@@ -1062,58 +1097,89 @@ class Vda5050Fleet:
         message = ZoneSetMessage(**a.headers.next("zoneSet"), zone_set=zones)
         (self.publisher or _NOWHERE).publish(self._topic(a, "zoneSet"), message.encode(),
                                              "zoneSet")  # fmt: skip
-        self._instant(a.name, "enableZoneSet", {"zoneSetId": set_id})
-        a.zone_set, a.zone_set_sent_at = set_id, self.now
+        a.zone_set, a.zone_set_sent_at, a.enable_sent_at = set_id, self.now, None
         self.figures.zone_sets += 1
 
-    def _zone_requests(self, a: _Agv, s: v3_state.State) -> None:
-        """Answer a 3.0 vehicle's zone requests: GRANTED when the zone reservations give the
-        zone to it and no other vehicle holds it (a vehicle holds a zone from its grant until
-        its request is gone from its state), else QUEUED; REJECTED for a zone the master did
-        not send. An answer goes again after a second unheard, a QUEUED turns GRANTED when
-        the zone comes free."""
-        control, now = self.control, self.now
-        self._send_zones(a)  # the first, once the vehicle is heard; a new one, if changed
-        if a.zones and a.zone_set is not None and now - a.zone_set_sent_at > 5.0:
-            enabled = [z.zone_set_id for z in s.zone_sets or [] if z.zone_set_status == "ENABLED"]
-            if a.zone_set not in enabled:  # lost on the way: send it again
-                a.zone_set = None
+    def _zone_sets_heard(self, a: _Agv, s: v3_state.State) -> None:
+        """Enable the zone set sent once the vehicle's state lists it (the set and the
+        enabling travel on two topics, whose order MQTT does not keep), or a second after
+        sending if its states list no zone sets (``zoneSets`` is optional); send it again if
+        it is not listed 5 s on, and the enabling if the set is still not ENABLED then."""
+        if not a.zones or a.zone_set is None:
+            return
+        now, listed = self.now, {z.zone_set_id: z.zone_set_status for z in s.zone_sets or []}
+        status = listed.get(a.zone_set)
+        if status == "ENABLED":
+            return
+        if a.enable_sent_at is None:
+            if status is not None or (s.zone_sets is None and now - a.zone_set_sent_at >= 1.0):
+                a.enable_sent_at = now
+                self._instant(a.name, "enableZoneSet", {"zoneSetId": a.zone_set})
+            elif s.zone_sets is not None and now - a.zone_set_sent_at > 5.0:
+                a.zone_set = None  # lost on the way: the same set again
                 self._send_zones(a)
-        requests = s.zone_requests or []
+        elif status is not None and now - a.enable_sent_at > 5.0:
+            a.enable_sent_at = None  # the enabling was lost: again with the next state
+
+    def _zone_requests(self, a: _Agv, s: v3_state.State) -> None:
+        """Take in a 3.0 vehicle's zone requests (its state's) and answer them."""
+        self._send_zones(a)  # the first, once the vehicle is heard
+        self._zone_sets_heard(a, s)
+        a.requests = list(s.zone_requests or [])
+        live = {r.request_id for r in a.requests}
+        a.answers = {k: v for k, v in a.answers.items() if k in live}
+        self._answer_zones(a)
+
+    def _answer_zones(self, a: _Agv) -> None:
+        """Answer a 3.0 vehicle's open zone requests (after each of its states and each step,
+        so that a zone that comes free is granted at once): GRANTED when the zone reservations
+        give it the zone and no other vehicle holds it (a vehicle holds a zone from its grant
+        until its request is gone from its state), else QUEUED; REJECTED for a zone or zone
+        set the master did not send. A grant stands for its request (a grant is withdrawn only
+        by REVOKED, 6.4.3, which the master never sends), and goes again after a second
+        unheard."""
+        control, now = self.control, self.now
+        prefix = f"{self.map_id}-"  # the zone sets of this master and its earlier runs
         out: list[Response] = []
-        for r in requests:
+        for r in a.requests:
             if r.request_status != "REQUESTED":
                 continue
-            zone = zone_of_id(r.zone_id)
-            rows = control.lattice.vertex_of_zone.size // control.cols
-            on_floor = zone is not None and zone[0] < rows and zone[1] < control.cols
-            v = int(control.lattice.vertex_of_zone[zone[0] * control.cols + zone[1]]) if (
-                zone is not None and on_floor) else -1  # fmt: skip
+            said, at = a.answers.get(r.request_id, ("", -math.inf))
             grant: GrantType
-            if r.request_type != "ACCESS" or r.zone_set_id != a.zone_set or v < 0:
-                grant = "REJECTED"
-            elif control.reservations.holds(a.index, v) and not any(
-                r.zone_id in b.inside for b in self.agvs.values() if b is not a
-            ):
+            if said == "GRANTED":
                 grant = "GRANTED"
             else:
-                grant = "QUEUED"
-            said, at = a.answers.get(r.request_id, ("", -math.inf))
-            if said == grant and (grant == "QUEUED" or now - at < 1.0):
+                v = self._vertex_of(r.zone_id)
+                if r.request_type != "ACCESS" or not r.zone_set_id.startswith(prefix) or v < 0:
+                    grant = "REJECTED"
+                elif control.reservations.holds(a.index, v) and not any(
+                    r.zone_id in b.inside for b in self.agvs.values() if b is not a
+                ):
+                    grant = "GRANTED"
+                else:
+                    grant = "QUEUED"
+            if said == grant and (grant != "GRANTED" or now - at < 1.0):
                 continue
             counter = {"GRANTED": "zone_grants", "QUEUED": "zone_queued",
                        "REJECTED": "zone_rejected"}[grant]  # fmt: skip
             setattr(self.figures, counter, getattr(self.figures, counter) + 1)
             a.answers[r.request_id] = (grant, now)
             out.append(Response(request_id=r.request_id, grant_type=grant))
-        live = {r.request_id for r in requests}
-        a.answers = {k: v for k, v in a.answers.items() if k in live}
-        a.inside = {r.zone_id for r in requests if r.request_status == "GRANTED"
+        a.inside = {r.zone_id for r in a.requests if r.request_status != "REQUESTED"
                     or a.answers.get(r.request_id, ("",))[0] == "GRANTED"}  # fmt: skip
         if out and a.headers is not None:
             message = Responses(**a.headers.next("responses"), responses=out)
             (self.publisher or _NOWHERE).publish(self._topic(a, "responses"), message.encode(),
                                                  "responses")  # fmt: skip
+
+    def _vertex_of(self, zone_id: str) -> int:
+        """The vertex of the floor zone a zone id names (-1: none of the floor's free zones)."""
+        control = self.control
+        zone = zone_of_id(zone_id)
+        rows = control.lattice.vertex_of_zone.size // control.cols
+        if zone is None or zone[0] >= rows or zone[1] >= control.cols:
+            return -1
+        return int(control.lattice.vertex_of_zone[zone[0] * control.cols + zone[1]])
 
     def _notices(self) -> None:
         control = self.control

@@ -21,7 +21,18 @@ from agvtwin.adapters.vda5050.v2_1.order import Action, Order
 from agvtwin.adapters.vda5050.v2_1.state import State
 from agvtwin.twin.events import Zone
 
-REJECTIONS = ("orderError", "orderUpdateError", "validationError")
+REJECTIONS = (
+    "orderError", "orderUpdateError", "validationError",  # 2.x
+    "VALIDATION_FAILURE", "UNSUPPORTED_PARAMETER", "INVALID_ORDER_ACTION",  # 3.0 (6.1.4)
+    "OUTDATED_ORDER_UPDATE", "SAME_ORDER_UPDATE_ID", "OTHER_ORDER_ACTIVE",
+    "START_NODE_OUT_OF_RANGE", "NO_ROUTE_TO_TARGET", "UNKNOWN_MAP_ID",
+)  # fmt: skip
+"""Error types with which a vehicle refuses an order (3.0's ``MOBILE_ROBOT_NOT_AVAILABLE`` is
+no refusal: the vehicle takes orders again once back in an automatic mode)."""
+LATE = 2.0
+"""Seconds after sending by which a vehicle has taken up or refused an order: a refusal's error
+that names no order (3.0 need not) and was there before counts as this order's refusal after
+that long without the order taken up (a vehicle reports it until it accepts a new order)."""
 
 
 class Publisher(Protocol):
@@ -67,6 +78,10 @@ class OrderSender:
     accepted: bool = False
     """Whether the AGV's state has taken up the last message sent (it runs that update)."""
     traversed: list[str] = field(default_factory=list)
+    errors: set[tuple[str, str]] = field(default_factory=set)
+    """The errors (type, description) of the last state heard."""
+    errors_before: set[tuple[str, str]] = field(default_factory=set)
+    """Those of the last state heard before the last message was sent."""
 
     def send(
         self,
@@ -84,17 +99,21 @@ class OrderSender:
                                      self.max_nodes, actions, deviation)  # fmt: skip
         self.sent, self.sent_at, self.acknowledged = message, now, False
         self.rejected, self.accepted = None, False
+        self.errors_before = set(self.errors)
         self.client.publish(self.topic, self.encode(message), "order")
         return message
 
-    def heard(self, state: State) -> None:
-        """What the AGV's state says of the order: acknowledged, progress, rejection."""
+    def heard(self, state: State, now: float | None = None) -> None:
+        """What the AGV's state says of the order (heard at ``now``): acknowledged, progress,
+        rejection. A refusal counts when its error names this order and update, or names no
+        order (3.0) and is new since the order went, or is still there :data:`LATE` seconds
+        after it went without the order taken up."""
+        self.errors = {(e.error_type, e.error_description or "") for e in state.errors}
         if self.sent is None:
             return
-        if (
-            state.order_id == self.sent.order_id
-            and state.order_update_id >= self.sent.order_update_id
-        ):
+        taken = (state.order_id == self.sent.order_id
+                 and state.order_update_id >= self.sent.order_update_id)  # fmt: skip
+        if taken:
             self.acknowledged = self.accepted = True
         if state.last_node_id and state.last_node_id != self.last_node:
             self.last_node = state.last_node_id
@@ -102,13 +121,20 @@ class OrderSender:
         for e in state.errors:
             refs = {r.reference_key: r.reference_value for r in e.error_references or []}
             update = refs.get("orderUpdateId", str(self.sent.order_update_id))
-            if (
-                e.error_type in REJECTIONS
-                and refs.get("orderId") == self.sent.order_id
-                and update == str(self.sent.order_update_id)
-            ):
-                self.rejected = f"{e.error_type}: {e.error_description or ''}".strip()
-                self.acknowledged = True  # answered: no point in sending it again
+            if e.error_type not in REJECTIONS or update != str(self.sent.order_update_id):
+                continue
+            if refs.get("topic", "order") != "order":  # e.g. instant actions it could not read
+                continue
+            if "orderId" in refs:
+                if refs["orderId"] != self.sent.order_id:
+                    continue
+            else:  # 3.0 need not name the order: new since it went, or still there late
+                new = (e.error_type, e.error_description or "") not in self.errors_before
+                late = now is not None and now - self.sent_at >= LATE
+                if taken or not (new or late):
+                    continue
+            self.rejected = f"{e.error_type}: {e.error_description or ''}".strip()
+            self.acknowledged = True  # answered: no point in sending it again
 
     def tick(self, now: float) -> bool:
         """Resend the last message if it is still not acknowledged; True if it went again."""

@@ -81,8 +81,11 @@ def state_in(s: v3_state.State) -> State:
             out[key] = w[key]
     out["nodeStates"] = [_renamed(n, {"nodeDescriptor": "nodeDescription"})
                          for n in w["nodeStates"]]  # fmt: skip
-    out["edgeStates"] = [_renamed(e, {"edgeDescriptor": "edgeDescription"})
-                         for e in w["edgeStates"]]  # fmt: skip
+    out["edgeStates"] = [  # without trajectories: the master reads none, and 3.0's may leave
+        {k: v for k, v in _renamed(e, {"edgeDescriptor": "edgeDescription"}).items()
+         if k != "trajectory"}  # out the degree and knots 2.1 requires
+        for e in w["edgeStates"]
+    ]  # fmt: skip
     out["maps"] = [_renamed(m, {"mapDescriptor": "mapDescription"}) for m in w.get("maps", [])]
     out["information"] = [_renamed(i, {"infoDescriptor": "infoDescription"})
                           for i in w.get("information", [])]  # fmt: skip
@@ -191,7 +194,9 @@ def factsheet_in(f: v3_factsheet.Factsheet) -> Factsheet:
                 for a in w["protocolFeatures"]["mobileRobotActions"]
             ],
         },
-        "agvGeometry": {},
+        "agvGeometry": {"envelopes2d": [
+            {"set": e["envelope2dId"], "polygonPoints": e["vertices"]}
+            for e in w["mobileRobotGeometry"].get("envelopes2d", [])]},
         "loadSpecification": {},
     }  # fmt: skip
     return Factsheet.decode(_json(out))
@@ -213,6 +218,11 @@ def supported_zones(f: v3_factsheet.Factsheet) -> list[str]:
 def zone_limit(f: v3_factsheet.Factsheet) -> int | None:
     """The most zones a zone set for this robot may hold (None: no limit given)."""
     return f.protocol_limits.maximum_array_lengths.zone_set_zones or None
+
+
+def instant_limit(f: v3_factsheet.Factsheet) -> int | None:
+    """The most instant action states a robot's state holds (None: no limit given)."""
+    return f.protocol_limits.maximum_array_lengths.state_instant_action_states or None
 
 
 def order_out(o: Order) -> v3_order.Order:
