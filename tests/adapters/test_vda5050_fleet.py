@@ -23,6 +23,7 @@ from agvtwin.adapters.vda5050.orders import Headers, topic
 from agvtwin.adapters.vda5050.v2_1 import VERSION
 from agvtwin.adapters.vda5050.v2_1.connection import Connection
 from agvtwin.adapters.vda5050.v2_1.order import Order
+from agvtwin.adapters.vda5050.v2_1.state import State
 from agvtwin.adapters.vda5050.v3_0 import VERSION as V3
 from agvtwin.adapters.vda5050.vehicle import Vehicle
 from agvtwin.sim.master import MasterControl
@@ -363,3 +364,32 @@ def test_bad_messages_unknown_serials_and_lying_states_are_refused_and_the_fleet
     assert f.refused == 2 and f.unknown == 1 and f.contradicting >= 1
     assert len(floor.delivered()) >= before + 3
     assert floor.closest >= 2 * floor.fleet.control.params.footprint_radius
+
+
+class HandDriven(Vehicle):
+    """A vehicle whose operator may take it over (its operatingMode MANUAL)."""
+
+    manual: bool = False
+
+    def state(self, header: dict[str, object]) -> State:
+        s = super().state(header)
+        return s.model_copy(update={"operating_mode": "MANUAL"}) if self.manual else s
+
+
+def test_a_vehicle_in_manual_mode_gets_no_orders_and_goes_on_when_back_in_automatic():
+    path = find_scenario("factory-twin")
+    vehicles = fleet_from_scenario(path)
+    v = vehicles[0]
+    vehicles[0] = HandDriven(v.serial, v.x, v.y, v.theta, v.map_id, v.params, v.charge,
+                             v.chargers, v.manufacturer)  # fmt: skip
+    floor = _floor(vehicles=vehicles)
+    floor.run(20.0)
+    vehicles[0].manual = True  # type: ignore[attr-defined]
+    floor.run(2.0)
+    assert floor.fleet.agvs["agv-1"].lost
+    sent = len([n for n, _ in floor.sent if n.endswith("agv-1/order")])
+    floor.run(60.0)
+    assert len([n for n, _ in floor.sent if n.endswith("agv-1/order")]) == sent
+    vehicles[0].manual = False  # type: ignore[attr-defined]
+    floor.run(400.0)
+    assert not floor.fleet.agvs["agv-1"].lost and floor.delivered("agv-1")

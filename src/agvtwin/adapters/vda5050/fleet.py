@@ -89,6 +89,9 @@ STATE_INTERVAL = 30.0
 REJECTIONS_IN_A_ROW = 3
 """Orders a vehicle may reject in a row before the master stops sending it any (its mission,
 if not picked up yet, goes to another vehicle; the twin raises a fault)."""
+CONTROLLED = ("AUTOMATIC", "SEMIAUTOMATIC")
+"""The operating modes in which a vehicle takes the master's orders (2.1 section 6.10.6; 3.0's
+STARTUP, INTERVENED and TEACH_IN are read as SERVICE, MANUAL and TEACHIN)."""
 CLEAR_AFTER = 10
 """Finished instant actions a 3.0 vehicle may keep in its state before the master clears them."""
 HEADER_RESTART = 5
@@ -173,6 +176,8 @@ class _Agv:
     unknown_order: str | None = None
     instant_limit: int | None = None
     """The most instant action states its state holds (3.0's factsheet), if it says."""
+    mode: str = "AUTOMATIC"
+    """Its operating mode, as last reported."""
     hibernated: bool = False
     """It went HIBERNATING (3.0), which clears its order, and is not heard since."""
     cleared_at: float = -math.inf
@@ -782,6 +787,18 @@ class Vda5050Fleet:
         if a.refusing is not None:  # shown where it is, sent nothing
             self._outbox.extend(self.mapper.state(self.now, a.name, s))
             return
+        if s.operating_mode not in CONTROLLED:  # driven by hand, serviced: not the master's
+            if a.mode != s.operating_mode:
+                log.warning("%s is in %s mode: planned round, no orders, until it is back in "
+                            "AUTOMATIC", a.name, s.operating_mode)  # fmt: skip
+            a.mode = s.operating_mode
+            if not a.lost:
+                a.lost = True
+                control.lost(i)
+                self._orders(control.take_changed())
+            self._outbox.extend(self.mapper.state(self.now, a.name, s))
+            return
+        a.mode = s.operating_mode
         if a.lost:
             if not self._take_over(a, s, x, y):  # it still drives an earlier master's base
                 self._outbox.extend(self.mapper.state(self.now, a.name, s))
