@@ -68,6 +68,20 @@ def test_image_path_is_relative_to_the_yaml(tmp_path: Path) -> None:
     assert grid.width == 4 and grid.source.endswith("map.yaml")
 
 
+@pytest.mark.parametrize("saved_as", ["/home/robot/maps/image.pgm", "C:\\maps\\image.pgm"])
+def test_an_image_named_where_the_robot_saved_it_is_found_beside_the_yaml(
+    tmp_path: Path, saved_as: str, caplog: pytest.LogCaptureFixture
+) -> None:
+    yaml_path = write_ros_map(tmp_path, np.full((4, 4), FREE, dtype=np.uint8))
+    text = yaml_path.read_text().replace("image: image.pgm", f"image: '{saved_as}'")
+    yaml_path.write_text(text)
+    assert read_map(yaml_path).width == 4
+    assert "using" in caplog.text and "image.pgm" in caplog.text
+    (tmp_path / "image.pgm").unlink()
+    with pytest.raises(MapError, match=r"nor does image\.pgm beside the YAML"):
+        read_map(yaml_path)
+
+
 def test_origin_is_the_lower_left_corner(tmp_path: Path) -> None:
     write_ros_map(tmp_path, np.full((10, 20), FREE, dtype=np.uint8), resolution=0.5)
     text = (tmp_path / "map.yaml").read_text().replace("[0.0, 0.0, 0.0]", "[-3.0, 2.0, 0.0]")

@@ -99,7 +99,14 @@ def measure(agvs: int, seconds: float = 10.0, warm: float = 5.0) -> dict[str, An
     if not Path(CHROMIUM).exists():
         raise ParameterError(f"{CHROMIUM} is missing: install Debian's chromium package")
     import uvicorn
-    from playwright.sync_api import sync_playwright
+
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        raise ParameterError(
+            "agvtwin bench gui drives the page with Playwright, which comes with the dev "
+            "extra: pip install 'agvtwin[dev]' (bash scripts/setup in a checkout)"
+        ) from None
 
     from agvtwin.gui.server import create_app
 

@@ -11,6 +11,7 @@ alpha is averaged in with the colour channels, as map_server does.
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 from typing import Literal
 
@@ -27,6 +28,8 @@ from agvtwin.floor.images import Raster, read_raster
 MapMode = Literal["trinary", "scale", "raw"]
 DEFAULT_OCCUPIED_THRESH = 0.65
 DEFAULT_FREE_THRESH = 0.196
+
+log = logging.getLogger(__name__)
 
 
 class RosMapMeta(BaseModel):
@@ -79,8 +82,15 @@ def read_ros_map(yaml_path: Path) -> OccupancyGrid:
     image_path = Path(meta.image)
     if not image_path.is_absolute():
         image_path = yaml_path.parent / image_path
+    beside = yaml_path.parent / Path(meta.image.replace("\\", "/")).name
+    if not image_path.is_file() and beside.is_file():
+        # a map copied off the robot that saved it names the image where it was there
+        log.warning("%s: its image %r does not exist; using %s beside it", yaml_path,
+                    meta.image, beside)  # fmt: skip
+        image_path = beside
     if not image_path.is_file():
-        raise MapError(f"{yaml_path}: its image {meta.image!r} does not exist ({image_path})")
+        raise MapError(f"{yaml_path}: its image {meta.image!r} does not exist ({image_path}), "
+                       f"nor does {beside.name} beside the YAML")  # fmt: skip
     origin = Pose(*[float(v) for v in meta.origin])
     return raster_to_grid(
         read_raster(image_path),
