@@ -29,6 +29,8 @@ app = typer.Typer(
     help="Measure speed and quality on public maps and benchmarks (../shared by default, or "
     "$AGVTWIN_SHARED).",
     no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
 )
 
 AWS_MAP = "maps/aws_small_warehouse/002/map.yaml"
