@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.table import Table
@@ -13,11 +13,10 @@ from rich.table import Table
 from agvtwin.cli.output import console as make_console
 from agvtwin.errors import ParameterError
 from agvtwin.floor.domain import Pose
-from agvtwin.floor.example import example_map_path
-from agvtwin.floor.export import write_floor
-from agvtwin.floor.model import FloorModel, FloorOptions, build_floor
-from agvtwin.floor.readers import read_map
 from agvtwin.strict_json import dumps
+
+if TYPE_CHECKING:
+    from agvtwin.floor.model import FloorModel
 
 
 def parse_origin(text: str | None) -> Pose | None:
@@ -108,6 +107,11 @@ def floor_command(
     ] = False,
 ) -> None:
     """Cut a floor map into zones and build its graph model (the adjacency matrix H of eq. 1)."""
+    from agvtwin.floor.example import example_map_path  # here: --help need not load them
+    from agvtwin.floor.export import write_floor
+    from agvtwin.floor.model import FloorOptions, build_floor
+    from agvtwin.floor.readers import read_map
+
     path = map_path if map_path is not None else example_map_path()
     grid = read_map(path, resolution=resolution, origin=parse_origin(origin))
     options = FloorOptions(
