@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib
 import sys
+import time
 
 import typer
 import typer.main
@@ -108,11 +109,22 @@ def _group() -> None:
     pass
 
 
+_begun = time.monotonic()
+
+
+def since_start() -> float:
+    """Seconds since the command began (:func:`main` was entered; the subcommand's imports
+    come after): what a time limit of the whole command has spent before its own work."""
+    return time.monotonic() - _begun
+
+
 def main() -> None:
     """Run the CLI; user errors exit with status 2 and one line on stderr.
 
     Usage errors (an unknown option, a value of the wrong type) are typer's, also status 2.
     """
+    global _begun
+    _begun = time.monotonic()
     try:
         app()
     except AgvtwinError as exc:

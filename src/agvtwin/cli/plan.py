@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
+from agvtwin.cli import since_start
 from agvtwin.cli.output import console as make_console
 from agvtwin.errors import ParameterError, PlanError
 from agvtwin.floor.model import FloorOptions, load_floor
@@ -15,6 +16,10 @@ from agvtwin.planning import PLANNERS, Instance, PlanOptions, plan
 from agvtwin.planning.scen import read_scen
 from agvtwin.planning.solution_io import header, write_solution
 from agvtwin.strict_json import dumps
+
+WRITING = 0.3
+"""Seconds kept from the time limit for starting Python (before the command begins) and
+writing the result."""
 
 
 def plan_command(
@@ -33,7 +38,10 @@ def plan_command(
         ),
     ] = None,
     planner: Annotated[str, typer.Option(help=f"Planner: {', '.join(PLANNERS)}.")] = "lacam",
-    time_limit: Annotated[float, typer.Option(help="Seconds the planner may spend.")] = 10.0,
+    time_limit: Annotated[
+        float,
+        typer.Option(help="Seconds the command may take (start-up and reading the map included)."),
+    ] = 10.0,
     seed: Annotated[int, typer.Option(help="Seed of the planner's random choices.")] = 0,
     zone_size: Annotated[
         float,
@@ -76,7 +84,11 @@ def plan_command(
     goals = scenario.goals[:count, 0] * m + scenario.goals[:count, 1]
     instance = Instance(graph, starts, goals)
     console = make_console()
-    options = PlanOptions(planner=planner, time_limit=time_limit, seed=seed)
+    # the limit holds for the whole command, start-up and reading the map included: the
+    # planner gets what is left of it, less a little for starting Python and writing the
+    # result (a tenth of it at least: a limit the start-up took is overrun, not refused)
+    left = max(time_limit / 10, time_limit - since_start() - WRITING)
+    options = PlanOptions(planner=planner, time_limit=left, seed=seed)
     if as_json:
         result = plan(instance, options)
     else:
