@@ -16,10 +16,9 @@ from agvtwin.adapters.vda5050.agv_sim import (
     fleet_from_scenario,
     hear,
     speak,
-    topic_major,
 )
 from agvtwin.adapters.vda5050.fleet import Vda5050Fleet
-from agvtwin.adapters.vda5050.orders import Headers, topic
+from agvtwin.adapters.vda5050.orders import Headers, topic, topic_major
 from agvtwin.adapters.vda5050.v2_1 import VERSION
 from agvtwin.adapters.vda5050.v2_1.connection import Connection
 from agvtwin.adapters.vda5050.v2_1.order import Order

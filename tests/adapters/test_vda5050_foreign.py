@@ -17,7 +17,6 @@ import shutil
 import subprocess
 import sys
 import threading
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -31,6 +30,7 @@ from paho.mqtt.enums import CallbackAPIVersion
 from agvtwin.adapters.vda5050.agv_sim import fleet_from_scenario
 from agvtwin.adapters.vda5050.mosquitto import free_port, local_broker
 from tests.adapters.conftest import need_mosquitto
+from tests.adapters.test_vda5050_end_to_end import _processes, _wait
 
 ROOT = Path(__file__).resolve().parents[2]
 FOREIGN = ROOT / ".cache" / "foreign"
@@ -120,19 +120,6 @@ class Recorder:
         self.client.disconnect()
 
 
-def _wait(what: str, check: Callable[[], Any], seconds: float) -> Any:
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        try:
-            out = check()
-        except httpx.HTTPError:
-            out = None
-        if out:
-            return out
-        time.sleep(0.3)
-    raise AssertionError(f"not within {seconds:g} s: {what}")
-
-
 def _vehicles(runner: str, url: str, manufacturer: str, scenario: Path) -> subprocess.Popen[bytes]:
     """The scenario's vehicles of ``manufacturer``, run by the foreign implementation."""
     starts = [{"serial": v.serial, "x": v.x, "y": v.y, "theta": v.theta}
@@ -184,8 +171,7 @@ def test_foreign_vehicles_deliver_missions_from_valid_orders(
     url = f"mqtt://127.0.0.1:{port}"
     api = f"http://127.0.0.1:{web}/api"
     log = (tmp_path / "serve.log").open("wb")
-    procs: list[subprocess.Popen[bytes]] = []
-    with local_broker(port):
+    with local_broker(port), _processes() as procs:
         recorder = Recorder(port)
         try:
             procs.append(subprocess.Popen(
@@ -217,13 +203,6 @@ def test_foreign_vehicles_deliver_missions_from_valid_orders(
         except AssertionError as e:
             raise AssertionError(f"{e}\n{_said(procs, tmp_path)}") from None
         finally:
-            for p in procs:
-                p.terminate()
-            for p in procs:
-                try:
-                    p.wait(timeout=10)
-                except subprocess.TimeoutExpired:
-                    p.kill()
             recorder.stop()
             log.close()
     assert fleet["rejections"] == 0, f"orders rejected\n{_said(procs, tmp_path)}"
@@ -264,8 +243,7 @@ def test_a_fleet_of_foreign_2_0_and_2_1_vehicles_and_3_0_agv_sims_delivers_toget
     url = f"mqtt://127.0.0.1:{port}"
     api = f"http://127.0.0.1:{web}/api"
     log = (tmp_path / "serve.log").open("wb")
-    procs: list[subprocess.Popen[bytes]] = []
-    with local_broker(port):
+    with local_broker(port), _processes() as procs:
         recorder = Recorder(port)
         try:
             procs.append(subprocess.Popen(
@@ -290,13 +268,6 @@ def test_a_fleet_of_foreign_2_0_and_2_1_vehicles_and_3_0_agv_sims_delivers_toget
         except AssertionError as e:
             raise AssertionError(f"{e}\n{_said(procs, tmp_path)}") from None
         finally:
-            for p in procs:
-                p.terminate()
-            for p in procs:
-                try:
-                    p.wait(timeout=10)
-                except subprocess.TimeoutExpired:
-                    p.kill()
             recorder.stop()
             log.close()
     assert fleet["rejections"] == 0 and fleet["zone_grants"] > 0, fleet

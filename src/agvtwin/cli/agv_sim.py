@@ -13,9 +13,8 @@ from agvtwin.adapters.vda5050.agv_sim import (
     VERSIONS,
     SimulatedFleet,
     fleet_from_scenario,
-    topic_major,
 )
-from agvtwin.adapters.vda5050.orders import INTERFACE
+from agvtwin.adapters.vda5050.orders import INTERFACE, topic_major
 from agvtwin.cli.broker import fleet_broker
 from agvtwin.cli.output import console as make_console
 from agvtwin.errors import ParameterError

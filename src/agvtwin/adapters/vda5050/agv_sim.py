@@ -31,7 +31,7 @@ from pydantic import ValidationError
 from agvtwin.adapters.vda5050 import v2_0
 from agvtwin.adapters.vda5050 import v3_0 as v3
 from agvtwin.adapters.vda5050.mqtt import Broker, Client
-from agvtwin.adapters.vda5050.orders import INTERFACE, Headers, topic
+from agvtwin.adapters.vda5050.orders import INTERFACE, Headers, topic, topic_major
 from agvtwin.adapters.vda5050.v2_1 import VERSION
 from agvtwin.adapters.vda5050.v2_1.connection import Connection
 from agvtwin.adapters.vda5050.v2_1.instant_actions import InstantActions
@@ -60,11 +60,6 @@ VERSIONS = {"2.0": v2_0.VERSION, "2.1": VERSION, "3.0": v3.VERSION}
 """The protocol versions the simulated AGVs speak (``agv-sim --version``)."""
 ZONE_TYPES = ("RELEASE", "BLOCKED")
 """The zone types a 3.0 simulated AGV understands."""
-
-
-def topic_major(version: str) -> str:
-    """The topics' major version level of a protocol version (``v2``, ``v3``)."""
-    return f"v{version.partition('.')[0]}"
 
 
 def speak(v: Vehicle, kind: str, header: dict[str, object], state_header_id: int = 0) -> bytes:

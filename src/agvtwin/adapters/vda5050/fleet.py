@@ -46,7 +46,7 @@ from agvtwin.adapters.vda5050 import v3_0 as v3
 from agvtwin.adapters.vda5050.common import parse_timestamp
 from agvtwin.adapters.vda5050.listener import StateMapper
 from agvtwin.adapters.vda5050.master import OrderSender, Publisher
-from agvtwin.adapters.vda5050.orders import INTERFACE, Headers, OrderTrack, topic
+from agvtwin.adapters.vda5050.orders import INTERFACE, Headers, OrderTrack, topic, topic_major
 from agvtwin.adapters.vda5050.restart import Takeover, action_id, new_order_id, run_stamp
 from agvtwin.adapters.vda5050.v2_0 import factsheet as v2_0_factsheet
 from agvtwin.adapters.vda5050.v2_0 import state as v2_0_state
@@ -122,11 +122,6 @@ def spoken_version(announced: str) -> str:
     if major == "3":
         return v3.VERSION
     return v2_0.VERSION if int(minor) == 0 else VERSION
-
-
-def topic_major(version: str) -> str:
-    """The topics' major version level of a protocol version (``v2``, ``v3``)."""
-    return f"v{version.partition('.')[0]}"
 
 
 @dataclass

@@ -65,6 +65,11 @@ class Headers:
                 "manufacturer": self.manufacturer, "serial_number": self.serial}  # fmt: skip
 
 
+def topic_major(version: str) -> str:
+    """The topics' major version level of a protocol version (``v2``, ``v3``)."""
+    return f"v{version.partition('.')[0]}"
+
+
 def node_id(zone: Zone) -> str:
     """A zone's node id: ``zone-ROW-COLUMN``."""
     return f"zone-{zone[0]}-{zone[1]}"
