@@ -21,10 +21,10 @@ from agvtwin.adapters.vda5050.mqtt import Broker, Client
 from agvtwin.adapters.vda5050.orders import INTERFACE
 from agvtwin.adapters.vda5050.restart import Takeover
 from agvtwin.adapters.vda5050.restart import takeover as take_over_from
+from agvtwin.control.master import MasterControl
 from agvtwin.floor.model import FloorModel
 from agvtwin.maneuver.trajectory import heading_of
 from agvtwin.sim.engine import Setup, SimOptions, Simulation
-from agvtwin.sim.master import MasterControl
 from agvtwin.sim.scenario import Scenario, fleet_identities, resolve
 from agvtwin.twin.events import (
     AlarmCleared,
@@ -69,6 +69,12 @@ class App:
     def run(self, progress: Callable[[float], None] | None = None) -> None:
         """Run to the end of the scenario's duration."""
         self.twin.run(self.options.duration, progress)
+
+
+def master_control(setup: Setup, options: SimOptions) -> MasterControl:
+    """The second layer for a fleet of real vehicles, on a scenario's setup."""
+    return MasterControl(setup.graph, setup.stations, setup.starts, setup.missions,
+                         setup.params, options.control)  # fmt: skip
 
 
 def build(
@@ -138,7 +144,7 @@ def build_fleet(
     stations, the missions and the fleet (the vehicles it lists by manufacturer and serial
     number, else ``agv-1``, ``agv-2``, ... of the manufacturer heard first); the vehicles say
     where they are. The second layer runs in the master
-    (:class:`~agvtwin.sim.master.MasterControl`), the same planner and services as with the
+    (:class:`~agvtwin.control.master.MasterControl`), the same planner and services as with the
     simulation. Started on a history that holds a run (the master was stopped or killed),
     it goes on from it (:mod:`agvtwin.adapters.vda5050.restart`): its time goes on from the
     history's last, the missions delivered are not given again, and those the vehicles had
@@ -156,12 +162,12 @@ def build_fleet(
         everything = list(setup.missions)
         setup, options, takeover = _take_over(history, stored, setup, options, scenario.name,
                                               names)  # fmt: skip
-    control = MasterControl(setup, options)
+    master = master_control(setup, options)
     sites = {s.name: s.parameters for s in scenario.stations if s.kind != "charger"}
-    fleet = Vda5050Fleet(control, names, scenario.name, interface=interface, stations=sites,
+    fleet = Vda5050Fleet(master, names, scenario.name, interface=interface, stations=sites,
                          vehicles=vehicles)  # fmt: skip
     if takeover is not None:
-        control.by_id.update({m.id: m for m in everything})  # those done and those taken over
+        master.control.by_id.update({m.id: m for m in everything})  # done and taken over
         fleet.take_over(takeover)
     client = Client(broker, f"agvtwin-master-{os.getpid()}", on_message=fleet.receive,
                     subscriptions=fleet.subscriptions())  # fmt: skip
@@ -177,7 +183,7 @@ def build_fleet(
         twin.record([e for e in lost if not isinstance(e, MissionWithdrawn | PauseChanged)])
     if history is not None:
         runs = [*(takeover.runs if takeover is not None else ()), fleet.run]
-        history.set_info(scenario=scenario.name, seed=options.seed, agvs=control.n,
+        history.set_info(scenario=scenario.name, seed=options.seed, agvs=master.n,
                          duration=options.duration, battery_wh=setup.params.battery_wh,
                          reserve=t.charging.reserve, fleet=str(broker),
                          master_runs=sorted(runs))  # fmt: skip

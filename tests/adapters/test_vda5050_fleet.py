@@ -25,7 +25,7 @@ from agvtwin.adapters.vda5050.v2_1.order import Order
 from agvtwin.adapters.vda5050.v2_1.state import State
 from agvtwin.adapters.vda5050.v3_0 import VERSION as V3
 from agvtwin.adapters.vda5050.vehicle import Vehicle
-from agvtwin.sim.master import MasterControl
+from agvtwin.app import master_control
 from agvtwin.sim.scenario import find_scenario, load_scenario, resolve
 from agvtwin.twin.events import ConnectionChanged, MissionAssigned, MissionFinished
 from tests.adapters.test_vda5050_messages import _valid
@@ -129,7 +129,7 @@ def _floor(
             v.zone_types = ZONE_TYPES
     stations = {s.name: dict(parameters or {}) for s in spec.stations if s.kind != "charger"}
     pairs = [(v.manufacturer, v.serial) for v in vehicles] if names else None
-    floor.fleet = Vda5050Fleet(MasterControl(setup, options), keys, spec.name, floor,
+    floor.fleet = Vda5050Fleet(master_control(setup, options), keys, spec.name, floor,
                                clock=lambda: floor.t, stations=stations,
                                vehicles=pairs)  # fmt: skip
     for v in vehicles if factsheets else []:
@@ -142,7 +142,7 @@ def test_missions_are_delivered_through_orders_no_two_agvs_meet_and_every_messag
     floor.run(600.0)
     delivered = floor.delivered()
     assert len(delivered) >= 6 and len(delivered) == len(set(delivered))
-    radius = floor.fleet.control.params.footprint_radius
+    radius = floor.fleet.master.params.footprint_radius
     assert floor.closest >= 2 * radius  # footprints never overlap
     assert floor.fleet.figures.contradicting == 0 and floor.fleet.figures.rejections == 0
     assert floor.out_of_order == 0, "events the twin would refuse: not in time order"
@@ -276,7 +276,7 @@ def test_the_factsheets_speed_and_size_go_to_the_planner_and_the_twin():
     floor.fleet.on_params = told.append
     floor.say(vehicles[0], "factsheet")
     floor.run(1.0)
-    assert floor.fleet.control.params.max_speed == 0.5
+    assert floor.fleet.master.params.max_speed == 0.5
     assert told and told[-1].max_speed == 0.5
 
 
@@ -305,7 +305,7 @@ def test_an_agv_that_rejects_an_order_gets_a_new_plan_and_delivers():
     ids = {Order.decode(p).order_id for n, p in floor.sent if n.endswith("agv-1/order")}
     assert len(ids) >= 3  # each rejection: a new order from where it stands
     assert floor.delivered("agv-1"), "the AGV that refused twice never delivered"
-    assert floor.closest >= 2 * floor.fleet.control.params.footprint_radius
+    assert floor.closest >= 2 * floor.fleet.master.params.footprint_radius
 
 
 def test_a_lost_agv_is_planned_round_its_mission_goes_to_another_and_it_comes_back():
@@ -317,7 +317,7 @@ def test_a_lost_agv_is_planned_round_its_mission_goes_to_another_and_it_comes_ba
     done_before = len(floor.delivered(lost))
     v = floor.vehicles[lost]
     index = floor.fleet.agvs[lost].index
-    planned = floor.fleet.control.phase[index] > 0  # its pick is on its route already
+    planned = floor.fleet.master.control.phase[index] > 0  # its pick is on its route already
     floor.off.add(lost)  # its process is killed: its last will says so
     broken = Connection(**floor.headers[lost].next("connection"),
                         connection_state="CONNECTIONBROKEN")  # fmt: skip
@@ -329,7 +329,7 @@ def test_a_lost_agv_is_planned_round_its_mission_goes_to_another_and_it_comes_ba
     assert len(others) >= 4 and len(floor.delivered(lost)) == done_before
     if not planned:
         assert mission in others  # not picked up, nor planned to be: another AGV took it
-    assert floor.closest >= 2 * floor.fleet.control.params.footprint_radius
+    assert floor.closest >= 2 * floor.fleet.master.params.footprint_radius
     # it comes back where it stopped, a fresh process that knows no order
     fresh = Vehicle(v.serial, v.x, v.y, v.theta, v.map_id, v.params, v.charge, v.chargers)
     floor.vehicles[lost] = fresh
@@ -339,7 +339,7 @@ def test_a_lost_agv_is_planned_round_its_mission_goes_to_another_and_it_comes_ba
     assert floor.fleet.figures.reinitialised == 1
     assert floor.out_of_order == 0
     assert len(floor.delivered(lost)) > done_before, "the AGV that came back got no work done"
-    assert floor.closest >= 2 * floor.fleet.control.params.footprint_radius
+    assert floor.closest >= 2 * floor.fleet.master.params.footprint_radius
 
 
 def test_bad_messages_unknown_serials_and_lying_states_are_refused_and_the_fleet_goes_on():
@@ -362,7 +362,7 @@ def test_bad_messages_unknown_serials_and_lying_states_are_refused_and_the_fleet
     f = floor.fleet.figures
     assert f.refused == 2 and f.unknown == 1 and f.contradicting >= 1
     assert len(floor.delivered()) >= before + 3
-    assert floor.closest >= 2 * floor.fleet.control.params.footprint_radius
+    assert floor.closest >= 2 * floor.fleet.master.params.footprint_radius
 
 
 class HandDriven(Vehicle):

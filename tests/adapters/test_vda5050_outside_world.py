@@ -96,9 +96,9 @@ def test_a_vehicle_that_keeps_rejecting_is_given_up_with_a_fault_until_its_new_f
     assert len(ids) == REJECTIONS_IN_A_ROW
     faults = [e for e in floor.events if isinstance(e, FaultRaised) and e.agv == "agv-1"]
     assert len(faults) == 1 and faults[0].reason.startswith("rejects its orders: orderError")
-    assert floor.fleet.control.mission[floor.fleet.agvs["agv-1"].index] is None
+    assert floor.fleet.master.control.mission[floor.fleet.agvs["agv-1"].index] is None
     assert len(floor.delivered()) >= 3 and not floor.delivered("agv-1")
-    assert floor.closest >= 2 * floor.fleet.control.params.footprint_radius
+    assert floor.closest >= 2 * floor.fleet.master.params.footprint_radius
     # its software is fixed: a new factsheet, orders again, and it delivers
     vehicles[0].rejecting = False  # type: ignore[attr-defined]
     floor.say(vehicles[0], "factsheet")
@@ -158,16 +158,16 @@ def test_a_fleet_gone_silent_is_found_by_the_clock_planned_round_and_goes_on_whe
     floor.off = set(floor.vehicles)  # the broker is down: nothing comes in, nothing reaches them
     floor.run(3.5)  # these report every second: silent after 3 s
     assert floor.fleet.figures.silences == len(floor.vehicles)
-    assert floor.fleet.control.absent.all()
+    assert floor.fleet.master.control.absent.all()
     quiet = len(floor.sent)
     floor.run(10.0)
     assert not [n for n, _ in floor.sent[quiet:] if n.endswith("/order")]  # none while silent
     floor.off.clear()  # the broker is back
     floor.run(300.0)
-    assert not floor.fleet.control.absent.any()
+    assert not floor.fleet.master.control.absent.any()
     assert floor.fleet.figures.silences == len(floor.vehicles)
     assert len(floor.delivered()) > before + 2
-    assert floor.closest >= 2 * floor.fleet.control.params.footprint_radius
+    assert floor.closest >= 2 * floor.fleet.master.params.footprint_radius
 
 
 def test_values_out_of_range_stale_headers_and_unknown_orders_are_refused_or_counted():
@@ -192,7 +192,7 @@ def test_values_out_of_range_stale_headers_and_unknown_orders_are_refused_or_cou
     f = floor.fleet.figures
     assert (f.out_of_range, f.refused, f.stale, f.unknown_orders) == (4, 4, 1, 1)
     floor.run(200.0)
-    battery = floor.fleet.control.params.battery_wh
+    battery = floor.fleet.master.params.battery_wh
     for e in floor.events:
         if isinstance(e, StateReported):
             assert 0.0 <= e.charge_wh <= battery and math.isfinite(e.speed) and abs(e.x) < 1e3

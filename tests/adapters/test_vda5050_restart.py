@@ -29,7 +29,7 @@ from agvtwin.adapters.vda5050.restart import (
 from agvtwin.adapters.vda5050.v2_1 import VERSION
 from agvtwin.adapters.vda5050.v2_1.state import ActionState
 from agvtwin.adapters.vda5050.vehicle import Vehicle
-from agvtwin.sim.master import MasterControl
+from agvtwin.app import master_control
 from agvtwin.sim.scenario import find_scenario, load_scenario, resolve
 from agvtwin.twin.events import (
     MissionAssigned,
@@ -147,12 +147,12 @@ def _master_again(floor: Floor, events: list[object], runs: list[str]) -> Vda505
     names = list(floor.vehicles)
     starts = [snap.agvs[n].zone for n in names]
     kept = [m for m in setup.missions if m.id not in tk.delivered | tk.given()]
-    control = MasterControl(replace(setup, starts=starts, missions=kept),
-                            replace(options, start=snap.t))  # fmt: skip
+    control = master_control(replace(setup, starts=starts, missions=kept),
+                             replace(options, start=snap.t))  # fmt: skip
     stations = {s.name: {} for s in spec.stations if s.kind != "charger"}
     fleet = Vda5050Fleet(control, names, spec.name, floor, clock=lambda: floor.t,
                          stations=stations)  # fmt: skip
-    control.by_id.update({m.id: m for m in setup.missions})
+    control.control.by_id.update({m.id: m for m in setup.missions})
     fleet.take_over(tk)
     return fleet
 
@@ -185,7 +185,7 @@ def test_a_master_started_again_mid_run_delivers_every_mission_once():
     assert floor.out_of_order == 0, "events the twin would refuse: not in time order"
     assert floor.fleet.figures.unknown_orders == 0  # the old orders are recognised as ours
     assert floor.fleet.figures.contradicting == 0 and floor.fleet.figures.rejections == 0
-    assert floor.closest >= 2 * floor.fleet.control.params.footprint_radius
+    assert floor.closest >= 2 * floor.fleet.master.params.footprint_radius
     replay(floor.events)  # the twin takes every event
 
 

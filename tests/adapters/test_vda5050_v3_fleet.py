@@ -137,8 +137,8 @@ def test_blocked_zones_follow_the_twins_closures() -> None:
     ahead: list[int] = []
     while not ahead and floor.t < 600.0:  # until a vehicle has a way ahead of it
         floor.run(5.0)
-        held = {v for zones in fleet.control.held for v in zones}
-        ahead = [v for way in fleet.control.ways() for v in way if v not in held]
+        held = {v for zones in fleet.master.held for v in zones}
+        ahead = [v for way in fleet.master.control.ways() for v in way if v not in held]
     # close a zone on a vehicle's way that no vehicle holds, then open it again
     zone = fleet._zone(ahead[len(ahead) // 2])
     first = {k: v.enabled for k, v in floor.vehicles.items()}
@@ -175,7 +175,7 @@ def test_a_fleet_of_2_0_2_1_and_3_0_vehicles_delivers_together_each_in_its_versi
     kinds = _sent_valid(floor, versions)
     assert kinds["2.0.0 order"] and kinds["2.1.0 order"] and kinds[f"{V3} order"]
     assert kinds[f"{V3} zoneSet"] == 3 and not kinds["2.1.0 zoneSet"]
-    radius = floor.fleet.control.params.footprint_radius
+    radius = floor.fleet.master.params.footprint_radius
     assert floor.closest >= 2 * radius
     assert floor.fleet.figures.rejections == 0
     assert not watch.violations, watch.violations[:5]
@@ -279,8 +279,10 @@ def test_a_3_0_vehicle_refusing_orders_with_errors_that_name_no_order_is_given_u
 def test_a_closed_zone_a_vehicle_holds_is_blocked_only_once_it_is_let_go_of() -> None:
     floor = _floor(versions=THIRD)
     floor.run(30.0)
-    fleet, control = floor.fleet, floor.fleet.control
-    i = next(k for k in range(control.n) if control.held[k] and control.mission[k] is not None)
+    fleet, control = floor.fleet, floor.fleet.master
+    i = next(
+        k for k in range(control.n) if control.held[k] and control.control.mission[k] is not None
+    )
     name = fleet._names[i]
     v = control.held[i][0]  # where it stands, on its way to a station
     zone = fleet._zone(v)

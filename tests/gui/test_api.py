@@ -202,7 +202,11 @@ def test_a_bad_request_gets_a_4xx_that_says_why_and_changes_nothing(
 ) -> None:
     with _client(served) as c:
         source = served.source
-        before = source.twin.snapshot.blocked, len(source.app.sim.by_id), source.clock()["speed"]
+        before = (
+            source.twin.snapshot.blocked,
+            len(source.app.sim.control.by_id),
+            source.clock()["speed"],
+        )
         if isinstance(body, str):  # as sent, not as Python's JSON would write it
             headers = {**headers, "Content-Type": "application/json"}
             r = c.request(method.upper(), path, content=body, headers=headers)
@@ -210,7 +214,11 @@ def test_a_bad_request_gets_a_4xx_that_says_why_and_changes_nothing(
             r = c.request(method.upper(), path, json=body, headers=headers)
         assert r.status_code == status, r.text
         assert says in json.dumps(r.json()["detail"])
-        after = source.twin.snapshot.blocked, len(source.app.sim.by_id), source.clock()["speed"]
+        after = (
+            source.twin.snapshot.blocked,
+            len(source.app.sim.control.by_id),
+            source.clock()["speed"],
+        )
         assert after == before  # no zone blocked, no mission added, no speed changed
 
 

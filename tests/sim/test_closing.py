@@ -40,17 +40,17 @@ def _random_floor(rng: np.random.Generator) -> list[str]:
 
 
 def _owed(sim: Simulation, i: int) -> Counter[int]:
-    owed: Counter[int] = Counter([int(sim.zone[i])])
-    if sim.behind[i] >= 0:
-        owed[int(sim.behind[i])] += 1
+    owed: Counter[int] = Counter([int(sim.fleet.zone[i])])
+    if sim.fleet.behind[i] >= 0:
+        owed[int(sim.fleet.behind[i])] += 1
     # left (or kept while braking), the twin not told yet: one place for each such release
     owed.update({v: k for (j, v), k in sim.link.in_flight.items() if j == i})
-    if sim.cut_at[i] >= 0:
-        owed.update(sim.kept[i])
-    elif sim.exit[i] >= 0:
-        owed[int(sim.exit[i])] += 1
-    owed.update(e for _, _, e in sim.todo[i] if e >= 0)
-    owed.update(e for e in sim.route[i] if isinstance(e, int))
+    if sim.fleet.cut_at[i] >= 0:
+        owed.update(sim.fleet.kept[i])
+    elif sim.fleet.exit[i] >= 0:
+        owed[int(sim.fleet.exit[i])] += 1
+    owed.update(e for _, _, e in sim.fleet.todo[i] if e >= 0)
+    owed.update(e for e in sim.control.route[i] if isinstance(e, int))
     return owed
 
 
@@ -59,11 +59,17 @@ def _check(sim: Simulation) -> None:
     for i in range(sim.n):
         for a, b in _under(sim.state.x[i], sim.state.y[i], sim.params.footprint_radius, free.shape):
             v = sim.lattice.vertex_of_zone[a * free.shape[1] + b]
-            assert free[a, b] and sim.head[v] == i, f"t={sim.t:.1f}: AGV {i} over {(a, b)}"
-    assert len(set(sim.front.tolist())) == sim.n, f"t={sim.t:.1f}: fronts {sim.front}"
+            assert free[a, b] and sim.control.reservations.head[v] == i, (
+                f"t={sim.t:.1f}: AGV {i} over {(a, b)}"
+            )
+    assert len(set(sim.control.front.tolist())) == sim.n, (
+        f"t={sim.t:.1f}: fronts {sim.control.front}"
+    )
     have: list[Counter[int]] = [Counter() for _ in range(sim.n)]
-    for v, q in enumerate(sim.queue):
-        assert sim.head[v] == (q[0] if q else -1), f"t={sim.t:.1f}: head of {v}"
+    for v, q in enumerate(sim.control.reservations.queue):
+        assert sim.control.reservations.head[v] == (q[0] if q else -1), (
+            f"t={sim.t:.1f}: head of {v}"
+        )
         for j in q:
             have[j][v] += 1
     for i in range(sim.n):
@@ -109,12 +115,14 @@ def test_random_closings_keep_every_zone_promise_and_missions_go_on(
         if sim.t < 100.0 and sim.t >= next_change:
             new = closed.copy()
             fast = int(np.argmax(sim.state.v))
-            ahead = [int(sim.exit[fast])] + [e for e in sim.route[fast] if isinstance(e, int)]
+            ahead = [int(sim.fleet.exit[fast])] + [
+                e for e in sim.control.route[fast] if isinstance(e, int)
+            ]
             choice = int(rng.integers(4))
             if choice == 0:  # just ahead of the fastest AGV
                 new[ahead[min(len(ahead) - 1, int(rng.integers(2)))]] = ahead[0] >= 0
             elif choice == 1:  # where an AGV stands
-                new[int(sim.zone[rng.integers(sim.n)])] = True
+                new[int(sim.fleet.zone[rng.integers(sim.n)])] = True
             elif choice == 2:  # a few anywhere
                 new[rng.integers(n_v, size=int(rng.integers(1, 4)))] = True
             elif new.any():  # open one again

@@ -5,6 +5,7 @@ import time
 import numpy as np
 import pytest
 
+from agvtwin.control.traffic import break_cycles, parking_zones
 from agvtwin.errors import ParameterError
 from agvtwin.maneuver.machine import Kind
 from agvtwin.physical import AgvParams, contacts
@@ -12,7 +13,6 @@ from agvtwin.planning.lattice import lattice_of
 from agvtwin.sim.engine import Setup, SimOptions, Simulation
 from agvtwin.sim.missions import listed_missions, matrix_missions
 from agvtwin.sim.report import report
-from agvtwin.sim.traffic import break_cycles, parking_zones
 from tests.planning.conftest import floor
 
 
@@ -38,9 +38,11 @@ def _run(
             for a, b in _under(x[i], y[i], radius, free.shape):
                 assert free[a, b], f"AGV {i} reaches into a wall zone {(a, b)} at {sim.t:.1f} s"
                 v = sim.lattice.vertex_of_zone[a * free.shape[1] + b]
-                assert sim.head[v] == i, f"AGV {i} reaches into {(a, b)} unheld at {sim.t:.1f} s"
-        turning = np.isin(sim.kind, [int(Kind.LEFT), int(Kind.RIGHT)])
-        assert np.all(sim.state.v[turning] <= sim.limit[turning] + 0.05)
+                assert sim.control.reservations.head[v] == i, (
+                    f"AGV {i} reaches into {(a, b)} unheld at {sim.t:.1f} s"
+                )
+        turning = np.isin(sim.fleet.kind, [int(Kind.LEFT), int(Kind.RIGHT)])
+        assert np.all(sim.state.v[turning] <= sim.fleet.limit[turning] + 0.05)
         assert np.all(sim.state.v <= sim.params.max_speed + 1e-9)
         cells = np.floor(-y).astype(int) * free.shape[1] + np.floor(x).astype(int)
         worst = max(worst, np.bincount(cells).max())  # AGV centres per zone
@@ -70,7 +72,7 @@ def test_agvs_pass_each_other_through_a_one_lane_corridor_without_contact() -> N
     sim, worst = _run(layout, stations, [(1, 1), (1, 7)], missions, duration=240.0)
     assert worst == 1
     assert sim.metrics.missions_completed == 4 and sim.metrics.deadlocks == 0
-    assert sim.planner.escapes >= 1  # the head-on meeting needs a complete plan
+    assert sim.control.planner.escapes >= 1  # the head-on meeting needs a complete plan
 
 
 SMALL = ["........", "..##..#.", "........", ".#..##..", "........"]
@@ -104,7 +106,7 @@ def test_a_run_with_escapes_is_the_same_on_a_slow_machine(monkeypatch) -> None:
     stations = {"west": (1, 0), "east": (1, 8)}
     missions = listed_missions([(0.0, "east", "west"), (0.0, "west", "east")] * 2)
     first, _ = _run(layout, stations, [(1, 1), (1, 7)], missions, 240.0)
-    assert first.planner.escapes >= 1
+    assert first.control.planner.escapes >= 1
     clock = [0.0]
 
     def racing() -> float:  # every reading of the clock ten seconds later than the last
@@ -168,7 +170,7 @@ def test_stuck_agvs_far_apart_get_escapes_at_the_same_time() -> None:
     together = 0
     while sim.ticks < 2400:
         sim.tick()
-        together = max(together, len(sim.planner.running))
+        together = max(together, len(sim.control.planner.running))
     assert together == 2 and sim.metrics.missions_completed == 8
     assert sim.metrics.collisions == 0 and sim.metrics.deadlocks == 0
 
@@ -196,14 +198,18 @@ def test_an_agv_heading_into_a_zone_that_closes_goes_back_and_round_it() -> None
 
     def close_ahead(sim: Simulation) -> None:
         v = _vertex(sim, 1, 4)
-        if not closed and sim.exit[0] == v and sim.sigma[0] > 0.2:  # on its way into (1, 4)
+        if (
+            not closed and sim.fleet.exit[0] == v and sim.fleet.sigma[0] > 0.2
+        ):  # on its way into (1, 4)
             mask = np.zeros(sim.lattice.n_vertices, bool)
             mask[v] = True
             assert sim.close_zones(mask) == [0]
             closed["t"] = sim.t
-            assert sim.cut_at[0] == v and not sim.route[0] and not sim.todo[0]
-        elif closed and not sim.detouring[0] and sim.cut_at[0] < 0:
-            ways = [e for e in sim.route[0] if isinstance(e, int)] + [int(sim.exit[0])]
+            assert sim.fleet.cut_at[0] == v and not sim.control.route[0] and not sim.fleet.todo[0]
+        elif closed and not sim.fleet.detouring[0] and sim.fleet.cut_at[0] < 0:
+            ways = [e for e in sim.control.route[0] if isinstance(e, int)] + [
+                int(sim.fleet.exit[0])
+            ]
             assert v not in ways  # planned round it from now on
             x, y = sim.state.x[0], sim.state.y[0]
             if 4 <= x <= 5 and -2 <= y <= -1:
@@ -226,10 +232,10 @@ def test_closing_zones_replans_every_agv_whose_route_crosses_them() -> None:
             mask[[_vertex(sim, 2, 3), _vertex(sim, 2, 4)]] = True
             sim.close_zones(mask)
             for i in range(sim.n):
-                ways = [e for e in sim.route[i] if isinstance(e, int)]
-                ways += [e for _, _, e in sim.todo[i] if e >= 0]
-                if sim.cut_at[i] < 0:
-                    ways.append(int(sim.exit[i]))
+                ways = [e for e in sim.control.route[i] if isinstance(e, int)]
+                ways += [e for _, _, e in sim.fleet.todo[i] if e >= 0]
+                if sim.fleet.cut_at[i] < 0:
+                    ways.append(int(sim.fleet.exit[i]))
                 seen.append(bool(mask[[w for w in ways if w >= 0]].any()))
         if sim.ticks == 2400:  # open again
             sim.close_zones(np.zeros(sim.lattice.n_vertices, bool))
@@ -246,14 +252,14 @@ def test_an_agv_sent_to_a_charger_charges_to_its_target_and_gets_no_mission_mean
                   listed_missions([(5.0, "a", "b")]), charges=[0.2])  # fmt: skip
     sim = Simulation(setup, SimOptions(duration=400.0, dwell=2.0))
     target = 0.25 * sim.params.battery_wh
-    sim.hold_back(0, True)
-    sim.send_to_charger(0, "c", target, 600.0)
+    sim.control.hold_back(0, True)
+    sim.control.send_to_charger(0, "c", target, 600.0)
     with pytest.raises(ParameterError, match="unknown charging station"):
-        sim.send_to_charger(0, "nowhere", target, 600.0)
+        sim.control.send_to_charger(0, "nowhere", target, 600.0)
     sim.run()
-    what = [(n.what, n.value) for n in sim.notices]
+    what = [(n.what, n.value) for n in sim.control.notices]
     assert what == [("charging", "c"), ("charged", None)]
-    charged_at = sim.notices[1].t
+    charged_at = sim.control.notices[1].t
     assert sim.state.charge_wh[0] >= target - 1.0 and sim.metrics.charging_events == 1
     assert sim.metrics.missions_completed == 0  # held back all along
     assert charged_at < 400.0
@@ -274,7 +280,7 @@ def test_a_fast_agv_whose_route_is_cut_within_its_braking_distance_never_leaves_
     closed: list[float] = []
 
     def close_two_ahead(sim: Simulation) -> None:  # _run checks every tick: only held zones
-        if not closed and sim.exit[0] == _vertex(sim, 1, 5) and sim.sigma[0] > 0.85:
+        if not closed and sim.fleet.exit[0] == _vertex(sim, 1, 5) and sim.fleet.sigma[0] > 0.85:
             assert sim.state.v[0] > 1.2  # at speed, less than its braking distance away
             mask = np.zeros(sim.lattice.n_vertices, bool)
             mask[_vertex(sim, 1, 6)] = True
@@ -292,11 +298,15 @@ def test_agvs_planned_behind_a_cut_agv_are_cut_too_and_go_on_when_the_zone_opens
     events: dict[str, float] = {}
 
     def close_and_open(sim: Simulation) -> None:
-        if "closed" not in events and sim.front[0] >= _vertex(sim, 0, 8) and sim.phase[0] == 1:
+        if (
+            "closed" not in events
+            and sim.control.front[0] >= _vertex(sim, 0, 8)
+            and sim.control.phase[0] == 1
+        ):
             mask = np.zeros(sim.lattice.n_vertices, bool)
-            mask[int(sim.front[0])] = True
+            mask[int(sim.control.front[0])] = True
             assert sorted(sim.close_zones(mask)) == [0, 1]  # the one behind is cut as well
-            assert len(set(sim.front.tolist())) == 2  # no two AGVs planned into one zone
+            assert len(set(sim.control.front.tolist())) == 2  # no two AGVs planned into one zone
             events["closed"] = sim.t
         elif "closed" in events and "open" not in events and sim.t > events["closed"] + 5:
             sim.close_zones(np.zeros(sim.lattice.n_vertices, bool))

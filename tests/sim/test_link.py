@@ -89,18 +89,19 @@ def test_a_slow_link_costs_time_never_safety(layers) -> None:
     r = slow.params.footprint_radius
     dt = slow.options.dt
     releases_on_their_way = 0
-    heads = slow.head.copy()
+    heads = slow.control.reservations.head.copy()
     given = np.full(heads.size, -np.inf)  # when this test saw each zone given to its AGV
     while slow.ticks < round(slow.options.duration / dt):
         slow.tick()
-        changed = slow.head != heads
+        changed = slow.control.reservations.head != heads
         given[changed] = slow.t - dt  # at the earliest: during this tick
-        heads = slow.head.copy()
+        heads = slow.control.reservations.head.copy()
         releases_on_their_way = max(releases_on_their_way, len(slow.link.in_flight))
         for i in range(slow.n):
             for a, b in _under(slow.state.x[i], slow.state.y[i], r, free.shape):
                 v = slow.lattice.vertex_of_zone[a * free.shape[1] + b]
-                assert slow.head[v] == i, f"AGV {i} in {(a, b)} unheld at {slow.t:.1f} s"
+                held = slow.control.reservations.head[v] == i
+                assert held, f"AGV {i} in {(a, b)} unheld at {slow.t:.1f} s"
                 seen = given[v] + latency <= slow.t + 1e-9
                 assert seen, f"AGV {i} entered {(a, b)} before its grant arrived"
         assert contacts(slow.state, slow.params) == 0

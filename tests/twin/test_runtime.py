@@ -91,12 +91,12 @@ def test_an_operator_block_closes_a_zone_for_the_fleet_until_it_is_unblocked(tmp
     app.twin.block((0, 4))
     assert app.twin.snapshot.blocked == {(0, 4)}
     v = app.sim.lattice.vertex_of_zone[0 * app.sim.cols + 4]
-    assert app.sim.blocked[v]
+    assert app.sim.control.blocked[v]
     app.twin.run(100.0)
     inside = [e for e in events if isinstance(e, StateReported) and e.zone == (0, 4)]
     assert inside == [] and app.sim.metrics.missions_completed >= 1  # a single lane now
     app.twin.unblock((0, 4))
-    assert not app.sim.blocked[v] and app.twin.snapshot.blocked == frozenset()
+    assert not app.sim.control.blocked[v] and app.twin.snapshot.blocked == frozenset()
     with pytest.raises(ParameterError, match="not a free zone"):
         app.twin.block((1, 3))
 
@@ -118,7 +118,7 @@ def test_a_silent_agv_is_marked_faulty_planned_around_and_well_again(tmp_path) -
     events = _events(app)
     closed_while_silent: list[bool] = []
     app.twin.subscribe(lambda s, _e: closed_while_silent.append(
-        s.agvs["agv-1"].fault is not None and bool(app.sim.blocked.any())))  # fmt: skip
+        s.agvs["agv-1"].fault is not None and bool(app.sim.control.blocked.any())))  # fmt: skip
     app.run()
     raised = [e for e in events if isinstance(e, FaultRaised)]
     assert [e.agv for e in raised] == ["agv-1"] and "silent" in raised[0].reason

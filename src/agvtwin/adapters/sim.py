@@ -17,11 +17,11 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from agvtwin.control.words import Mission, Notice
 from agvtwin.errors import ParameterError
 from agvtwin.maneuver.trajectory import wrap
 from agvtwin.physical.sensor import RangeScan
-from agvtwin.sim.engine import Notice, Simulation
-from agvtwin.sim.missions import Mission
+from agvtwin.sim.engine import Simulation
 from agvtwin.twin.events import (
     ChargingStarted,
     ChargingStopped,
@@ -105,9 +105,9 @@ class SimAdapter:
         sim = self.sim
         while sim.t < until - 1e-9:
             stalled = [f.agv for f in self.faults if f.kind == "stall" and f.active(sim.t)]
-            sim.frozen[:] = False
-            sim.frozen[stalled] = True
-            sim.frozen[sorted(self._paused)] = True
+            sim.fleet.frozen[:] = False
+            sim.fleet.frozen[stalled] = True
+            sim.fleet.frozen[sorted(self._paused)] = True
             sim.tick()
             self._notices()
             if sim.t + 1e-9 >= self._next_report:
@@ -137,20 +137,20 @@ class SimAdapter:
             if v >= 0:
                 closed[v] = True
         replanned = [self._names[i] for i in sim.close_zones(closed)]
-        self._path_reports(sim.t, sim.ways())  # the new plans at once: made just now
+        self._path_reports(sim.t, sim.control.ways())  # the new plans at once: made just now
         return replanned
 
     def send_to_charger(self, agv: str, charger: str, until_wh: float, seconds: float) -> None:
         """Send an AGV to charge."""
-        self.sim.send_to_charger(self._agv(agv), charger, until_wh, seconds)
+        self.sim.control.send_to_charger(self._agv(agv), charger, until_wh, seconds)
 
     def hold_back(self, agv: str, held: bool) -> None:
         """No new missions for this AGV (or again)."""
-        self.sim.hold_back(self._agv(agv), held)
+        self.sim.control.hold_back(self._agv(agv), held)
 
     def resolve(self, agv: str) -> None:
         """An escape for this AGV at the next plan step."""
-        self.sim.unstick(self._agv(agv))
+        self.sim.control.unstick(self._agv(agv))
 
     def pause(self, agv: str, paused: bool) -> None:
         """Stop an AGV where it is (it brakes), or let it go on."""
@@ -162,11 +162,11 @@ class SimAdapter:
 
     def add_mission(self, origin: str, destination: str) -> int:
         """A new mission, released now."""
-        return self.sim.add_mission(origin, destination).id
+        return self.sim.control.add_mission(origin, destination).id
 
     def missions(self) -> list[MissionInfo]:
         """The missions released so far."""
-        return mission_infos(self.sim.by_id, self._carried, self.sim.t)
+        return mission_infos(self.sim.control.by_id, self._carried, self.sim.t)
 
     def poses(self) -> list[Pose]:
         """Every AGV's pose now, in the world frame."""
@@ -191,7 +191,7 @@ class SimAdapter:
     def waiting(self) -> list[tuple[str, Zone, Zone]]:
         """The paper planner's waiting AGVs, waiting zones and collision areas."""
         sim = self.sim
-        waits = getattr(sim.planner, "waits", {})
+        waits = getattr(sim.control.planner, "waits", {})
         zone = sim.lattice.zone_of_vertex
         cols = sim.cols
         return [
@@ -210,7 +210,7 @@ class SimAdapter:
             if held and not self._silent(i, sim.t):
                 self._outbox.extend(replace(e, t=sim.t) for e in held)
                 self._held[i] = []
-        for n in sim.notices:
+        for n in sim.control.notices:
             event = notice_event(n, self._names[n.agv], self._carried)
             if event is None:
                 continue
@@ -218,7 +218,7 @@ class SimAdapter:
                 self._held[n.agv].append(event)
             else:
                 self._outbox.append(event)
-        sim.notices.clear()
+        sim.control.notices.clear()
 
     def _silent(self, i: int, t: float) -> bool:
         return any(f.agv == i and f.kind == "silent" and f.active(t) for f in self.faults)
@@ -229,14 +229,15 @@ class SimAdapter:
         x, y = sim.world(s.x, s.y)
         yaw = wrap(s.yaw + sim.setup.graph.geometry.corner.yaw)
         cols = sim.cols
-        ways = sim.ways()
+        ways = sim.control.ways()
         for i, name in enumerate(self._names):
             if self._silent(i, t):
                 continue
-            a, b = divmod(int(sim.lattice.zone_of_vertex[sim.zone[i]]), cols)
+            a, b = divmod(int(sim.lattice.zone_of_vertex[sim.fleet.zone[i]]), cols)
             report = StateReported(
                 t, name, float(x[i]), float(y[i]), float(yaw[i]), float(s.v[i]),
-                float(s.charge_wh[i]), float(s.odometer[i]), (a, b), sim.released(i, ways[i]),
+                float(s.charge_wh[i]), float(s.odometer[i]), (a, b),
+                sim.control.released(i, ways[i]),
             )  # fmt: skip
             self._outbox.append(report)
             sim.link.send("state", asdict(report))

@@ -23,47 +23,37 @@ Every tick of ``dt`` seconds (a fixed step, so a run is deterministic):
 Positions are in the floor's grid frame (metres; x along zone columns, y against zone rows);
 :meth:`Simulation.world` maps them to the map's world frame.
 
-The layers' code lives in mixins over the shared :class:`~agvtwin.sim.state.EngineState`:
-:mod:`~agvtwin.sim.second_layer` (steps 1 and 2), :mod:`~agvtwin.sim.first_layer` (step 3)
-and :mod:`~agvtwin.sim.closures` (zones the twin closes); this module sets the state up and
-runs the tick (step 4 and the order of it all).
+The layers are parts of their own: the second control layer is :mod:`agvtwin.control` (steps
+1 and 2, and the zones the twin closes), the simulated vehicles' first layer and physical state
+:mod:`~agvtwin.sim.first_layer` (step 3); they meet through the runtime's interface (routes,
+grants and cuts out, reports in). This module wires them up and runs the tick (step 4 and the
+order of it all).
 """
 
 from __future__ import annotations
 
-import math
-from collections import deque
 from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
 
-from agvtwin.errors import ParameterError
-from agvtwin.maneuver.machine import Kind, Maneuver, Place, transition
-from agvtwin.maneuver.trajectory import (
-    primitive,
-    wrap,
-    yaw_of,
-)
+from agvtwin.control.runtime import Control
+from agvtwin.maneuver.machine import Kind
+from agvtwin.maneuver.trajectory import wrap
 from agvtwin.physical.control import track
-from agvtwin.physical.model import fleet, step
+from agvtwin.physical.model import FleetState, step
 from agvtwin.physical.safety import Discs, contacts, obstacle_contacts, safety_stops
 from agvtwin.physical.sensor import RangeScan, scan
-from agvtwin.planning.lattice import Lattice, lattice_of
-from agvtwin.sim.closures import Closures
+from agvtwin.planning.lattice import Lattice
 from agvtwin.sim.first_layer import FirstLayer
 from agvtwin.sim.link import Link
-from agvtwin.sim.second_layer import SecondLayer
 from agvtwin.sim.state import (
     DONE,
     IDLE,
-    LOOKAHEAD,
-    MARGIN,
     OVERSHOOT,
     SIM_PLANNERS,
     SPUN,
     STILL,
-    TRACKING,
     Dwell,
     Metrics,
     Notice,
@@ -85,158 +75,136 @@ __all__ = [
 ]
 
 
-class Simulation(FirstLayer, SecondLayer, Closures):
-    """A deterministic fixed-step simulation of planner, maneuvers and physics."""
+class Simulation:
+    """A deterministic fixed-step simulation of planner, maneuvers and physics.
+
+    Attributes:
+        control: the second control layer (:class:`~agvtwin.control.runtime.Control`).
+        fleet: the simulated vehicles' first layer and physical state.
+    """
 
     def __init__(self, setup: Setup, options: SimOptions = SimOptions()) -> None:
         self.setup, self.options = setup, options
-        params = setup.params
-        self.params = params
-        graph = setup.graph
-        self.lattice: Lattice = lattice_of(graph)
-        self.size = graph.geometry.zone_size
-        self.cols = graph.shape[1]
-        if not 2 * (params.footprint_radius + TRACKING) + MARGIN < self.size:
-            raise ParameterError(
-                f"zones of {self.size:g} m are too small for AGVs "
-                f"{2 * params.footprint_radius:g} m across: make the zone size larger than the "
-                f"footprint's diameter plus {2 * TRACKING + MARGIN:g} m"
-            )
-        if not params.can_spin:
-            raise ParameterError(
-                "the simulation plans on zones without headings, so its AGVs must be able to "
-                "turn on the spot (can_spin: true)"
-            )
-        turn = primitive(transition(Place.W, 0, 3)[0][0], (0.0, 0.0), self.size)
-        radius = 1.0 / abs(turn.curvature)
-        self.turn_entry = min(
-            math.sqrt(params.lateral_acceleration * radius), params.turn_rate * radius
-        )
-        """The fastest an AGV may begin a 90-degree turn: the physical limits, without the
-        headroom the turn's own profile keeps (it slows down to that within the turn)."""
-        self.reach = params.footprint_radius + TRACKING
-        """How far an AGV reaches from its path: its footprint plus the tracking error."""
-        starts = self._start_second_layer(setup, options)
-        n = self.n
+        self.params = setup.params
+        self.metrics = Metrics()
+        self.control = Control(
+            setup.graph, setup.stations, setup.starts, setup.missions, setup.params.max_speed,
+            options.control, self.metrics,
+        )  # fmt: skip
+        self.link = Link(options.link, options.start)
+        self.fleet = FirstLayer(self.control, setup, options, self.link, self.metrics)
+        self.control.attach(self.fleet)
+        self.lattice: Lattice = self.control.lattice
+        self.size = self.control.size
+        self.cols = self.control.cols
+        n = self.n = self.control.n
         self.scans: list[RangeScan] = []
         self.next_scan = options.start
-        self.cut_at = np.full(n, -1, dtype=np.int64)  # each AGV's blocked exit when aborting
-        self.detour: list[deque[tuple[float, float, float, float]]] = [deque() for _ in range(n)]
-        self.detouring = np.zeros(n, dtype=np.bool_)
-        self.kept: list[list[int]] = [[] for _ in range(n)]  # zones held while aborting
-        self.frozen = np.zeros(n, dtype=np.bool_)  # a simulated fault: the drive does not move
-        # the first layer: the maneuvers of each route
-        self.todo: list[deque[tuple[Maneuver, int, int]]] = [deque() for _ in range(n)]
-        self.queue, self.head = self.reservations.queue, self.reservations.head  # to read
-        self.ids = np.arange(n)
-        self.link = Link(options.link, options.start)
-        self.segments = [[] for _ in range(n)]
-        self.sent = [None] * n
-        self.zone = starts.astype(np.int64).copy()
-        self.place = [Place.CENTRE] * n
-        self.heading = np.array(setup.headings, dtype=np.int64)
-        self.kind = np.full(n, IDLE, dtype=np.int64)
-        self.exit = np.full(n, -1, dtype=np.int64)
-        self.behind = np.full(n, -1, dtype=np.int64)
-        self.release = np.zeros(n)
-        self.need = np.zeros(n)
-        cx, cy = self.centre(starts)
-        self.px, self.py = cx.copy(), cy.copy()
-        self.pyaw = np.array([yaw_of(int(h)) for h in self.heading], dtype=np.float64)
-        self.plen = np.zeros(n)
-        self.pcurv = np.zeros(n)
-        self.spin_to = self.pyaw.copy()
-        self.limit = np.zeros(n)
-        self.sigma = np.zeros(n)
-        self.until = np.full(n, np.inf)
-        self.dwelling: list[Dwell | None] = [None] * n
-        self.stop = np.zeros(n)
-        self.cap_start = np.zeros((n, LOOKAHEAD))
-        self.cap_limit = np.full((n, LOOKAHEAD), np.inf)
-        self.dirty = np.ones(n, dtype=np.bool_)
-        # the physical layer and the measurements
-        charges = 1.0 if setup.charges is None else np.asarray(setup.charges, dtype=np.float64)
-        self.state = fleet(cx, cy, self.pyaw, params, charges)
-        if setup.odometers is not None:
-            self.state = replace(self.state, odometer=np.array(setup.odometers, dtype=np.float64))
         self.truth = setup.world
         if self.truth is not None:
             self.truth.attach(self.lattice, self.size, self.cols)
         self.touching_obstacles = 0
         self.ticks = 0
-        self.metrics = Metrics()
         self.last_progress = np.full(n, options.start)
-        self.aim = np.full(n, -1, dtype=np.int64)  # each AGV's planned target ...
-        self.best = np.zeros(n, dtype=np.int64)  # ... the nearest it got to it ...
-        self.nearer_at = np.full(n, options.start)  # ... and when
         self.stuck = np.zeros(n, dtype=np.bool_)
         self.braking = np.zeros(n, dtype=np.bool_)
         self.in_contact = 0
-        self.occupancy = np.zeros(graph.n_zones)
+        self.occupancy = np.zeros(setup.graph.n_zones)
         self.recorded: list[NDArray[np.float64]] = []
         self.next_record = options.start
 
+    @property
+    def t(self) -> float:
+        """The clock, seconds."""
+        return self.control.t
+
+    @property
+    def state(self) -> FleetState:
+        """The fleet's physical state."""
+        return self.fleet.state
+
+    def world(
+        self, x: NDArray[np.float64], y: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """World coordinates of grid-frame points."""
+        return self.setup.graph.geometry.corner.apply(x, y)
+
+    def close_zones(self, closed: NDArray[np.bool_]) -> list[int]:
+        """Close exactly the zone vertices ``closed`` to AGVs, and open the others
+        (:meth:`Control.close_zones`); returns the AGVs replanned. Each gets an order update
+        over the link: its route as it is now."""
+        hit = self.control.close_zones(closed)
+        if self.link.crosses("order"):
+            for i in hit:
+                route = self.control.route[i]
+                nodes = [self.control.zone_of(e) for e in route if isinstance(e, int)]
+                self.link.send("order", {"agv": i, "cut": True, "nodes": nodes})
+        return hit
+
     def tick(self) -> None:
         """Advance the whole stack by one time step."""
+        c, f = self.control, self.fleet
         self._messages()
-        self._dispatch()
-        if self._plan_due():
-            self._plan()
-        for i in np.flatnonzero(self.kind == IDLE).tolist():
-            if self.route[i]:
-                self._advance(i)
+        c.step(self.t)
+        if self.link.crosses("order"):
+            for i, nodes in c.take_orders().items():
+                self.link.send("order", {"agv": i, "nodes": nodes})
+        for i in np.flatnonzero(f.kind == IDLE).tolist():
+            if c.route[i]:
+                f.advance(i)
         self._messages()
         first_in_twin = self.link.options.first_in_twin
-        for i in np.flatnonzero(self.dirty).tolist():
-            self._look(i)
+        for i in np.flatnonzero(c.dirty).tolist():
+            f.look(i)
             if first_in_twin:
-                self._send_trajectory(i)
-        self.dirty[:] = False
+                f.send_trajectory(i)
+        c.dirty[:] = False
         dt = self.options.dt
         obstacles = None
         if self.truth is not None:
-            s = self.state
-            self.truth.tick(self.t, dt, s.x, s.y, self.params.footprint_radius, self.head)
+            s = f.state
+            head = c.reservations.head
+            self.truth.tick(self.t, dt, s.x, s.y, self.params.footprint_radius, head)
             obstacles = self.truth.discs()
-        ref = self._reference()
-        brake = safety_stops(self.state, ref.v, self.params, dt, ref.curvature, obstacles)
+        ref = f.reference()
+        brake = safety_stops(f.state, ref.v, self.params, dt, ref.curvature, obstacles)
         # belt and braces: whatever the profile says, no AGV reaches into a zone it does not hold
-        ahead = np.maximum(self.exit, 0)
-        held = self._seen(self.ids, ahead)  # as the AGV knows it: the grant has arrived
-        brake |= (self.exit >= 0) & ~held & (self.sigma >= self.need)
-        aborting = (self.cut_at >= 0) & ~self.detouring
-        brake |= aborting | self.frozen
+        ahead = np.maximum(f.exit, 0)
+        held = f.seen(f.ids, ahead)  # as the AGV knows it: the grant has arrived
+        brake |= (f.exit >= 0) & ~held & (f.sigma >= f.need)
+        aborting = (f.cut_at >= 0) & ~f.detouring
+        brake |= aborting | f.frozen
         # a stop point the AGV can no longer keep at its normal deceleration: brake hard
-        v = self.state.v
-        late = v * v / (2 * self.params.acceleration) > self.stop - self.sigma + OVERSHOOT
+        v = f.state.v
+        late = v * v / (2 * self.params.acceleration) > f.stop - f.sigma + OVERSHOOT
         brake |= late & (v > STILL)
-        before = self.state
-        command = track(before, ref, self.params, brake, self.charging)
-        if self.frozen.any():  # paused or stalled: no spin on the spot either
-            command = replace(command, omega=np.where(self.frozen, 0.0, command.omega))
-        self.state = step(before, command, dt, self.params)
-        self.t = self.options.start + (self.ticks + 1) * self.options.dt
+        before = f.state
+        command = track(before, ref, self.params, brake, c.charging)
+        if f.frozen.any():  # paused or stalled: no spin on the spot either
+            command = replace(command, omega=np.where(f.frozen, 0.0, command.omega))
+        f.state = step(before, command, dt, self.params)
+        c.t = self.options.start + (self.ticks + 1) * self.options.dt
         self.ticks += 1
-        moved = self.state.odometer - before.odometer
-        travelling = ~np.isin(self.kind, (IDLE, int(Kind.WAIT), int(Kind.SPIN)))
-        along = np.clip(self._project(), self.sigma, self.plen)  # never back: progress is kept
-        self.sigma = np.where(travelling, along, self.sigma)
+        moved = f.state.odometer - before.odometer
+        travelling = ~np.isin(f.kind, (IDLE, int(Kind.WAIT), int(Kind.SPIN)))
+        along = np.clip(f.project(), f.sigma, f.plen)  # never back: progress is kept
+        f.sigma = np.where(travelling, along, f.sigma)
         self._measure(brake, moved, obstacles)
         self._scan()
-        for i in np.flatnonzero((self.behind >= 0) & (self.sigma >= self.release)).tolist():
-            self._release(i)
-        for i in np.flatnonzero(aborting & (self.state.v < 1e-3)).tolist():
-            self._start_detour(i)
-        spun = (self.kind == int(Kind.SPIN)) & (np.abs(wrap(self.state.yaw - self.spin_to)) < SPUN)
-        done = travelling & (self.plen - self.sigma < DONE) & ~aborting
-        done &= (self.kind != int(Kind.STOP)) | (self.state.v < STILL)  # a stop ends standing
-        full = self.charging & (self.state.charge_wh >= self.charge_to)
-        dwelt = (self.kind == int(Kind.WAIT)) & ((self.until <= self.t + 1e-9) | full)
+        for i in np.flatnonzero((f.behind >= 0) & (f.sigma >= f.release)).tolist():
+            f.release_behind(i)
+        for i in np.flatnonzero(aborting & (f.state.v < 1e-3)).tolist():
+            f.start_detour(i)
+        spun = (f.kind == int(Kind.SPIN)) & (np.abs(wrap(f.state.yaw - f.spin_to)) < SPUN)
+        done = travelling & (f.plen - f.sigma < DONE) & ~aborting
+        done &= (f.kind != int(Kind.STOP)) | (f.state.v < STILL)  # a stop ends standing
+        full = c.charging & (f.state.charge_wh >= c.charge_to)
+        dwelt = (f.kind == int(Kind.WAIT)) & ((f.until <= self.t + 1e-9) | full)
         for i in np.flatnonzero(done | spun | dwelt).tolist():
-            self._advance(i)
+            f.advance(i)
         self._messages()
         if self.link.feedback_due(self.t):
-            st = self.state
+            st = f.state
             x, y, yaw, v = (np.round(a, 3).tolist() for a in (st.x, st.y, st.yaw, st.v))
             for i in range(self.n):
                 self.link.send("pose", {"agv": i, "t": round(self.t, 3), "x": x[i], "y": y[i],
@@ -245,16 +213,16 @@ class Simulation(FirstLayer, SecondLayer, Closures):
     def _messages(self) -> None:
         """The link's side of the zone protocol: grants given since the last call are sent
         (and looked at again when they arrive), releases that reached the twin are applied."""
-        link, r = self.link, self.reservations
+        link, r = self.link, self.control.reservations
         for i, v in r.granted:
             if link.crosses("grant"):
-                link.send("grant", {"agv": i, "zone": self._zone_of(v)})
+                link.send("grant", {"agv": i, "zone": self.control.zone_of(v)})
             link.granted(self.t, i)
         r.granted.clear()
         for i in link.seen(self.t):
-            self.dirty[i] = True
+            self.control.dirty[i] = True
         for i, v in link.arrived(self.t):
-            self._released(i, v)
+            self.fleet.release_reached(i, v)
 
     def _scan(self) -> None:
         """Every sensor period, each AGV scans the true floor (the twin fuses the scans)."""
@@ -284,12 +252,13 @@ class Simulation(FirstLayer, SecondLayer, Closures):
         m.min_soc = min(m.min_soc, float(self.state.charge_wh.min()) / self.params.battery_wh)
         # Stuck: an AGV with a route that does not move (it waits for a zone for ever), or
         # one with a mission whose plan does not get it nearer its station (a livelock).
-        busy = (self.pending > 0) | ~np.isin(self.kind, (IDLE, int(Kind.WAIT)))
-        moving = (moved > 1e-4) | (self.kind == int(Kind.SPIN)) | ~busy
+        c, kind = self.control, self.fleet.kind
+        busy = (c.pending > 0) | ~np.isin(kind, (IDLE, int(Kind.WAIT)))
+        moving = (moved > 1e-4) | (kind == int(Kind.SPIN)) | ~busy
         self.last_progress = np.where(moving, self.t, self.last_progress)
         after = self.options.deadlock_after
         stuck = self.t - self.last_progress > after
-        stuck |= self.working & (self.t - self.nearer_at > after)
+        stuck |= c.working & (self.t - c.nearer_at > after)
         m.deadlocks += int((stuck & ~self.stuck).sum())
         self.stuck = stuck
         a = np.floor(-self.state.y / self.size).astype(np.int64)

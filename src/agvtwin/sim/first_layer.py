@@ -1,16 +1,31 @@
-"""The first control layer in the engine: routes into maneuvers, zones held and released,
-speed profiles and the reference each AGV tracks.
+"""The simulated vehicles' first control layer: routes into maneuvers, zones held and released,
+speed profiles and the reference each AGV tracks, the way back when a zone ahead is closed;
+with the fleet's physical state, which the engine moves on.
+
+:class:`FirstLayer` is the vehicles' side of the second layer's interface
+(:class:`~agvtwin.control.words.Vehicles`): it takes each AGV's planned steps from the front of
+its route (:attr:`agvtwin.control.runtime.Control.route`), drives into a zone only when it heads
+the zone's queue (a grant), and reports the zones its footprint has left and the visits it
+has done.
 """
 
 from __future__ import annotations
 
+import math
+from collections import deque
+from dataclasses import replace
+
 import numpy as np
 from numpy.typing import NDArray
 
+from agvtwin.control.runtime import Control
+from agvtwin.control.words import Dwell, Metrics
+from agvtwin.errors import ParameterError
 from agvtwin.maneuver.machine import STAY, Kind, Maneuver, Place, opposite, transition
 from agvtwin.maneuver.trajectory import (
     Primitive,
     along,
+    heading_of,
     need_at,
     primitive,
     progress,
@@ -20,24 +35,135 @@ from agvtwin.maneuver.trajectory import (
     yaw_of,
 )
 from agvtwin.physical.control import Reference
+from agvtwin.physical.model import FleetState, fleet
+from agvtwin.sim.link import Link
 from agvtwin.sim.state import (
     BRAKING,
+    CUT_MARGIN,
+    DETOUR_SPEED,
     DONE,
     DRIVE,
     IDLE,
     LOOKAHEAD,
     MARGIN,
+    TRACKING,
     TURN_SLACK,
     TURNS,
-    Dwell,
-    EngineState,
-    Notice,
+    Setup,
+    SimOptions,
 )
 
 
-class FirstLayer(EngineState):
-    """Maneuvers, held zones and speed profiles of the engine's fleet (a mixin over its
-    state)."""
+class FirstLayer:
+    """Maneuvers, held zones, speed profiles and physical state of the simulated fleet.
+
+    Args:
+        control: the second layer it takes its routes and grants from.
+        setup: the fleet (headings, parameters, charges, odometers).
+        options: the time step.
+        link: the link between twin and vehicles (grants and releases cross it).
+        metrics: where it counts deliveries and charges.
+
+    Raises:
+        ParameterError: for zones too small for the AGVs, or AGVs that cannot spin.
+    """
+
+    def __init__(
+        self, control: Control, setup: Setup, options: SimOptions, link: Link, metrics: Metrics
+    ) -> None:
+        self.control, self.options, self.link, self.metrics = control, options, link, metrics
+        params = self.params = setup.params
+        self.lattice = control.lattice
+        self.size = control.size
+        self.cols = control.cols
+        if not 2 * (params.footprint_radius + TRACKING) + MARGIN < self.size:
+            raise ParameterError(
+                f"zones of {self.size:g} m are too small for AGVs "
+                f"{2 * params.footprint_radius:g} m across: make the zone size larger than the "
+                f"footprint's diameter plus {2 * TRACKING + MARGIN:g} m"
+            )
+        if not params.can_spin:
+            raise ParameterError(
+                "the simulation plans on zones without headings, so its AGVs must be able to "
+                "turn on the spot (can_spin: true)"
+            )
+        turn = primitive(transition(Place.W, 0, 3)[0][0], (0.0, 0.0), self.size)
+        radius = 1.0 / abs(turn.curvature)
+        self.turn_entry = min(
+            math.sqrt(params.lateral_acceleration * radius), params.turn_rate * radius
+        )
+        """The fastest an AGV may begin a 90-degree turn: the physical limits, without the
+        headroom the turn's own profile keeps (it slows down to that within the turn)."""
+        self.reach = params.footprint_radius + TRACKING
+        """How far an AGV reaches from its path: its footprint plus the tracking error."""
+        starts = control.starts
+        n = self.n = control.n
+        self.cut_at = np.full(n, -1, dtype=np.int64)  # each AGV's blocked exit when aborting
+        self.detour: list[deque[tuple[float, float, float, float]]] = [deque() for _ in range(n)]
+        self.detouring = np.zeros(n, dtype=np.bool_)
+        self.kept: list[list[int]] = [[] for _ in range(n)]  # zones held while aborting
+        self.frozen = np.zeros(n, dtype=np.bool_)  # a simulated fault: the drive does not move
+        self.todo: list[deque[tuple[Maneuver, int, int]]] = [deque() for _ in range(n)]
+        """The maneuvers each AGV has taken from its route and not yet begun."""
+        self.ids = np.arange(n)
+        self.segments: list[list[list[float]]] = [[] for _ in range(n)]
+        """Each AGV's maneuvers ahead, as its trajectory."""
+        self.sent: list[object] = [None] * n  # the trajectory last sent to each AGV
+        self.zone = starts.astype(np.int64).copy()
+        self.place = [Place.CENTRE] * n
+        self.heading = np.array(setup.headings, dtype=np.int64)
+        self.kind = np.full(n, IDLE, dtype=np.int64)
+        self.exit = np.full(n, -1, dtype=np.int64)
+        self.behind = np.full(n, -1, dtype=np.int64)
+        self.release = np.zeros(n)
+        self.need = np.zeros(n)
+        cx, cy = self.centre(starts)
+        self.px, self.py = cx.copy(), cy.copy()
+        self.pyaw = np.array([yaw_of(int(h)) for h in self.heading], dtype=np.float64)
+        self.plen = np.zeros(n)
+        self.pcurv = np.zeros(n)
+        self.spin_to = self.pyaw.copy()
+        self.limit = np.zeros(n)
+        self.sigma = np.zeros(n)
+        self.until = np.full(n, np.inf)
+        self.dwelling: list[Dwell | None] = [None] * n
+        self.stop = np.zeros(n)
+        self.cap_start = np.zeros((n, LOOKAHEAD))
+        self.cap_limit = np.full((n, LOOKAHEAD), np.inf)
+        charges = 1.0 if setup.charges is None else np.asarray(setup.charges, dtype=np.float64)
+        self.state: FleetState = fleet(cx, cy, self.pyaw, params, charges)
+        """The fleet's physical state (the engine moves it on)."""
+        if setup.odometers is not None:
+            self.state = replace(self.state, odometer=np.array(setup.odometers, dtype=np.float64))
+
+    @property
+    def t(self) -> float:
+        """The clock (the second layer's: one clock for the whole run)."""
+        return self.control.t
+
+    # geometry -------------------------------------------------------------------------------
+
+    def centre(
+        self, vertices: NDArray[np.int32] | int
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Grid-frame centres of vertices."""
+        a, b = np.divmod(self.lattice.zone_of_vertex[np.asarray(vertices)], self.cols)
+        return (b + 0.5) * self.size, -(a + 0.5) * self.size
+
+    def _direction(self, v: int, u: int) -> int:
+        return int(np.flatnonzero(self.lattice.nbr[v] == u)[0])
+
+    # what the second layer asks of it (control.words.Vehicles) --------------------------------
+
+    def taken(self, i: int) -> list[int]:
+        """The zone AGV i is in, the one it is entering, and those of its maneuvers ahead."""
+        way = [int(self.zone[i])]
+        if self.exit[i] >= 0 and self.cut_at[i] < 0:
+            way.append(int(self.exit[i]))
+        way += [e for _, _, e in self.todo[i] if e >= 0]
+        return way
+
+    # maneuvers --------------------------------------------------------------------------------
 
     def _set(self, i: int, m: Maneuver, zone: int, exit_to: int) -> None:
         """Make ``m`` (in ``zone``, leaving to ``exit_to``) AGV i's current maneuver."""
@@ -53,9 +179,9 @@ class FirstLayer(EngineState):
         self.release[i] = release_at(p, self.reach)
         self.sigma[i] = 0.0
         self.heading[i] = m.turn_to if m.kind == Kind.SPIN else m.heading
-        self.dirty[i] = True
+        self.control.dirty[i] = True
 
-    def _advance(self, i: int) -> None:
+    def advance(self, i: int) -> None:
         """AGV i finished its maneuver (or idles): take the next one from its route."""
         if self.kind[i] == int(Kind.SPIN):  # it faces where it spun to: so must its reference
             self.pyaw[i] = self.spin_to[i]
@@ -68,7 +194,7 @@ class FirstLayer(EngineState):
         if kind in (int(Kind.STRAIGHT), int(Kind.LEFT), int(Kind.RIGHT), int(Kind.START)):
             old = int(self.zone[i])
             if self.behind[i] >= 0:  # long gone: release it now
-                self._release(i)
+                self.release_behind(i)
             self.zone[i] = self.exit[i]
             self.behind[i] = old
             d = self._direction(old, int(self.exit[i]))
@@ -83,34 +209,33 @@ class FirstLayer(EngineState):
         if self.todo[i]:
             m, zone, exit_to = self.todo[i].popleft()
             if m.kind == Kind.WAIT:
-                entry = self.route[i].popleft()
+                entry = self.control.route[i].popleft()
                 assert isinstance(entry, Dwell)
                 self.dwelling[i] = entry
                 self.until[i] = self.t + entry.seconds
                 if entry.charge:
-                    self.charging[i] = True
                     self.metrics.charging_events += 1
-                    self.notices.append(Notice(self.t, i, "charging", self.errand_name[i]))
+                    self.control.charging_began(i)
             self._set(i, m, zone, exit_to)
         else:
             self.kind[i] = IDLE
-            self.dirty[i] = True
+            self.control.dirty[i] = True
 
     def _expand(self, i: int) -> None:
         """Turn the front of AGV i's route into maneuvers (a stop where it ends)."""
         zone, place, heading = int(self.zone[i]), self.place[i], int(self.heading[i])
-        route = self.route[i]
+        route = self.control.route[i]
         if route and isinstance(route[0], int):
             u = int(route[0])
             moves, _ = transition(place, heading, self._direction(zone, u), self.params.can_spin)
-            if moves[0].kind in TURNS and not (self._holds(i, u) and self._slow_for(i, 0.0)):
+            if moves[0].kind in TURNS and not (self.holds(i, u) and self._slow_for(i, 0.0)):
                 # a turning AGV reaches into the zones before and after at once: without the
                 # one after, stop at the centre (clear of both) and go on from there; so too
                 # when the turn came into the route too late to slow down for it
                 self.todo[i].append((transition(place, heading, STAY)[0][0], zone, -1))
                 return
             route.popleft()
-            self.pending[i] -= 1
+            self.control.pending[i] -= 1
             for m in moves:
                 self.todo[i].append((m, zone, u if m.exit != STAY else -1))
         elif place != Place.CENTRE:  # the route ends, or a station comes: stop at the centre
@@ -126,50 +251,45 @@ class FirstLayer(EngineState):
         self.dwelling[i] = None
         self.until[i] = np.inf
         if d.delivery:
-            m = self.by_id[d.mission]
+            m = self.control.by_id[d.mission]
             self.metrics.missions_completed += 1
             self.metrics.mission_seconds.append(self.t - m.release)
-            self.notices.append(Notice(self.t, i, "delivered", m.id))
+            self.control.delivered(i, m.id)
         if d.charge:
-            self.charging[i] = False
-            self.errand[i] = -1
-            self.errand_planned[i] = False
-            self.errand_name[i] = None
-            self.notices.append(Notice(self.t, i, "charged"))
+            self.control.charged(i)
 
-    def _release(self, i: int) -> None:
+    def release_behind(self, i: int) -> None:
         """AGV i's footprint has left the zone behind it: the twin's reservations learn it
         now, or when the release has crossed the link (:meth:`Link.released`)."""
         v = int(self.behind[i])
         self.behind[i] = -1
         if self.link.crosses("left"):
-            self.link.send("left", {"agv": i, "zone": self._zone_of(v)})
+            self.link.send("left", {"agv": i, "zone": self.control.zone_of(v)})
         if self.link.released(self.t, i, v):
-            nxt = self.reservations.release(i, v)
-            if nxt >= 0:
-                self.dirty[nxt] = True
+            self.control.left(i, v)
 
-    def _released(self, i: int, v: int) -> None:
+    def release_reached(self, i: int, v: int) -> None:
         """A release of zone v by AGV i reaches the twin: its oldest place there goes, and
         the next AGV's turn comes (its place heads the queue when its footprint left the
         zone; a zone it kept while braking it may not have reached)."""
-        r = self.reservations
+        r = self.control.reservations
         assert r.queued(i, v), "a release reached the twin for a zone the AGV held no place in"
-        nxt = r.release(i, v) if r.holds(i, v) else r.withdraw(i, v, first=True)
-        if nxt >= 0:
-            self.dirty[nxt] = True
+        if r.holds(i, v):
+            self.control.left(i, v)
+        else:
+            self.control.unqueue(i, v, first=True)
 
-    def _holds(self, i: int, v: int) -> bool:
+    def holds(self, i: int, v: int) -> bool:
         """Whether AGV i may drive into zone v now, as the AGV knows it (see
-        :meth:`_seen`)."""
-        return bool(self._seen(np.array([i]), np.array([v]))[0])
+        :meth:`seen`)."""
+        return bool(self.seen(np.array([i]), np.array([v]))[0])
 
-    def _seen(self, agvs: NDArray[np.int64], zones: NDArray[np.int64]) -> NDArray[np.bool_]:
+    def seen(self, agvs: NDArray[np.int64], zones: NDArray[np.int64]) -> NDArray[np.bool_]:
         """Whether each AGV may drive into its zone now, as it knows it: the twin gave it the
         zone at least the link's latency ago, the zone is open, and the AGV is not still
         waiting for the twin to hear that it left the zone on an earlier visit."""
-        r = self.reservations
-        ok: NDArray[np.bool_] = (r.head[zones] == agvs) & ~self.blocked[zones]
+        r = self.control.reservations
+        ok: NDArray[np.bool_] = (r.head[zones] == agvs) & ~self.control.blocked[zones]
         latency = self.link.options.latency
         if latency > 0:
             ok &= r.since[zones] + latency <= self.t + 1e-9
@@ -180,7 +300,7 @@ class FirstLayer(EngineState):
             )
         return ok
 
-    def _send_trajectory(self, i: int) -> None:
+    def send_trajectory(self, i: int) -> None:
         """The first layer runs in the twin: send AGV i the trajectory it is to follow, its
         current maneuver and those ahead up to its stop point with their speed limits, when
         that changed."""
@@ -205,7 +325,7 @@ class FirstLayer(EngineState):
         a = self.params
         return speed_limit(p, a.max_speed, a.lateral_acceleration, a.turn_rate)
 
-    def _look(self, i: int) -> None:
+    def look(self, i: int) -> None:
         """Where AGV i must have stopped (metres along its maneuver) and the speed limits of
         the maneuvers ahead, from its maneuvers, route and the zones it holds."""
         self.cap_start[i] = 0.0
@@ -218,7 +338,7 @@ class FirstLayer(EngineState):
         if kind == DRIVE or self.cut_at[i] >= 0:  # a detour's drive, or standing to start one
             self.stop[i] = self.plen[i] if kind == DRIVE else 0.0
             return
-        if self.exit[i] >= 0 and not self._holds(i, int(self.exit[i])):
+        if self.exit[i] >= 0 and not self.holds(i, int(self.exit[i])):
             self.stop[i] = max(0.0, self.need[i] - MARGIN)
             return
         if kind == int(Kind.STOP):
@@ -231,7 +351,7 @@ class FirstLayer(EngineState):
         ahead: list[tuple[Maneuver, int, int]] = list(self.todo[i])
         k = 0
         stop = offset
-        entries = iter(self.route[i])
+        entries = iter(self.control.route[i])
         while k < LOOKAHEAD:
             if not ahead:
                 entry = next(entries, None)
@@ -260,10 +380,10 @@ class FirstLayer(EngineState):
                     _segment(p.x, p.y, p.yaw, p.length, p.curvature, self.cap_limit[i, k])
                 )
             k += 1
-            if m.kind == Kind.STOP or (m.kind in TURNS and not self._holds(i, exit_to)):
+            if m.kind == Kind.STOP or (m.kind in TURNS and not self.holds(i, exit_to)):
                 stop = offset + self.size / 2  # it will stop at the centre (see _expand)
                 break
-            if exit_to >= 0 and not self._holds(i, exit_to):
+            if exit_to >= 0 and not self.holds(i, exit_to):
                 stop = offset + need_at(p, self.reach) - MARGIN
                 break
             offset += p.length
@@ -272,7 +392,7 @@ class FirstLayer(EngineState):
                 place, heading, zone = Place(opposite(m.exit)), m.exit, exit_to
         self.stop[i] = stop
 
-    def _reference(self) -> Reference:
+    def reference(self) -> Reference:
         s = self.sigma
         x, y, yaw = along(self.px, self.py, self.pyaw, self.pcurv, s)
         a, dt = BRAKING * self.params.acceleration, self.options.dt
@@ -291,10 +411,154 @@ class FirstLayer(EngineState):
         yaw = np.where(self.kind == int(Kind.SPIN), self.spin_to, yaw)
         return Reference(x, y, wrap(yaw), np.where(still, 0.0, self.pcurv), v)
 
-    def _project(self) -> NDArray[np.float64]:
+    def project(self) -> NDArray[np.float64]:
         """Metres along each AGV's maneuver to the point nearest the AGV itself: progress is
         what the AGV did, not what it was told (zones are released on it)."""
         return progress(self.px, self.py, self.pyaw, self.pcurv, self.state.x, self.state.y)
+
+    def _chain(self, i: int) -> list[tuple[int, float, str, int]]:
+        """The zones AGV i's footprint is to reach into, in order, each as ``(zone, metres the
+        AGV drives before it first reaches into it, where it is planned: "exit" (the current
+        maneuver's), "todo" or "route", its index there)``."""
+        out: list[tuple[int, float, str, int]] = []
+        kind, sigma = int(self.kind[i]), float(self.sigma[i])
+        offset = max(float(self.plen[i]) - sigma, 0.0) if kind != IDLE else 0.0
+        zone, place, heading = int(self.zone[i]), self.place[i], int(self.heading[i])
+        if self.cut_at[i] >= 0:  # aborting: its route begins at its zone's centre, after the
+            offset, place = 1e6, Place.CENTRE  # way back (far beyond any braking distance)
+        elif self.exit[i] >= 0:
+            out.append((int(self.exit[i]), float(self.need[i]) - sigma, "exit", 0))
+            d = self._direction(zone, int(self.exit[i]))
+            zone, place, heading = int(self.exit[i]), Place(opposite(d)), d
+        elif kind == int(Kind.STOP):
+            place = Place.CENTRE
+        planned = [(m, z, e, "todo", k) for k, (m, z, e) in enumerate(self.todo[i])]
+        for m, mzone, ex, where, k in planned:
+            cx, cy = self.centre(mzone)
+            p = primitive(m, (float(cx), float(cy)), self.size)
+            if ex >= 0:
+                out.append((ex, offset + need_at(p, self.reach), where, k))
+                zone, place, heading = ex, Place(opposite(m.exit)), m.exit
+            elif m.kind == Kind.STOP:
+                place = Place.CENTRE
+            elif m.kind == Kind.SPIN:
+                heading = m.turn_to
+            offset += p.length
+        for k, entry in enumerate(self.control.route[i]):
+            if not isinstance(entry, int):
+                offset += self.size  # a station visit: it stands there first
+                continue
+            moves, _ = transition(
+                place, heading, self._direction(zone, entry), self.params.can_spin
+            )
+            cx, cy = self.centre(zone)
+            for m in moves:
+                p = primitive(m, (float(cx), float(cy)), self.size)
+                if m.exit != STAY:
+                    out.append((entry, offset + need_at(p, self.reach), "route", k))
+                offset += p.length
+            d = self._direction(zone, entry)
+            zone, place, heading = entry, Place(opposite(d)), d
+        return out
+
+    def cut(self, i: int, closed: NDArray[np.bool_]) -> int | None:
+        """Cut AGV i's plan back before the first zone of ``closed`` on it; returns the zone
+        its plan now ends in, None when no closed zone is on it.
+
+        An AGV that can stop before that zone at its planned braking keeps everything before
+        it. One that cannot (or is in the maneuver that enters it) brakes as hard as it can,
+        keeps the zones it may still reach while it does (they stay held until it is back),
+        and then goes back to the centre of the zone it is in.
+        """
+        chain = self._chain(i)
+        hit = next((c for c in chain if closed[c[0]]), None)
+        if hit is None:
+            return None
+        v = float(self.state.v[i])
+        unaware = v * self.link.options.latency  # driven on before the AGV hears of the cut
+        planned = v * v / (2 * BRAKING * self.params.acceleration) + unaware
+        if hit[2] != "exit" and hit[1] > planned + CUT_MARGIN:
+            self._drop_from(i, hit[2], hit[3])
+            kept = [c[0] for c in chain[: chain.index(hit)]]
+            return int(kept[-1] if kept else self.zone[i])
+        hard = v * v / (2 * self.params.brake_deceleration) + CUT_MARGIN + unaware
+        reach = [c for c in chain if c[1] <= hard]
+        rest = next((c for c in chain if c[1] > hard), None)
+        if rest is not None:
+            self._drop_from(i, rest[2], rest[3])
+        self.kept[i] = [c[0] for c in reach]  # released when it is back at its zone's centre
+        self.todo[i].clear()
+        self.control.forget_route(i)  # what is left lies within reach: dequeued at the end
+        self.cut_at[i] = hit[0]
+        return int(self.zone[i])
+
+    def _drop_from(self, i: int, where: str, k: int) -> None:
+        """Drop AGV i's plan from its current maneuver's exit, its k-th todo maneuver or its
+        k-th route entry on."""
+        if where == "exit":
+            self._drop_from(i, "todo", 0)
+            self.control.unqueue(i, int(self.exit[i]))
+        elif where == "todo":
+            todo = self.todo[i]
+            while len(todo) > k:
+                _, _, e = todo.pop()
+                if e >= 0:
+                    self.control.unqueue(i, e)
+            self.control.drop_route(i, 0)
+        elif where == "route":
+            self.control.drop_route(i, k)
+
+    def start_detour(self, i: int) -> None:
+        """AGV i stands short of a zone that was closed: spin to face its own zone's centre,
+        drive there slowly, and spin to the nearest of the four headings."""
+        cx, cy = self.centre(int(self.zone[i]))
+        x, y, yaw = float(self.state.x[i]), float(self.state.y[i]), float(self.state.yaw[i])
+        d = math.hypot(float(cx) - x, float(cy) - y)
+        steps = self.detour[i]
+        if d > 2 * DONE:
+            face = math.atan2(float(cy) - y, float(cx) - x)
+            steps.append((face, x, y, 0.0))
+            steps.append((face, x, y, d))
+            yaw = face
+        heading = heading_of(yaw)
+        steps.append((yaw_of(heading), float(cx), float(cy), 0.0))
+        self.heading[i] = heading
+        self.detouring[i] = True
+        self._detour_step(i)
+
+    def _detour_step(self, i: int) -> None:
+        yaw, x, y, length = self.detour[i].popleft()
+        self.kind[i] = DRIVE if length > 0 else int(Kind.SPIN)
+        self.px[i], self.py[i], self.pyaw[i] = x, y, (yaw if length > 0 else self.state.yaw[i])
+        self.plen[i], self.pcurv[i] = length, 0.0
+        self.spin_to[i] = yaw
+        self.limit[i] = DETOUR_SPEED
+        self.exit[i] = -1
+        self.need[i] = self.release[i] = np.inf
+        self.sigma[i] = 0.0
+        self.control.dirty[i] = True
+
+    def _detoured(self, i: int) -> None:
+        """AGV i is back at its zone's centre: let go of the zones it kept while it braked
+        (its oldest places in their queues: a new route may have queued it there again) and
+        of the one behind."""
+        self.place[i] = Place.CENTRE
+        if self.behind[i] >= 0:  # first: its place there heads that queue
+            self.release_behind(i)
+        for v in self.kept[i]:
+            if v == self.zone[i]:  # it was to come back here: its place after this stay goes
+                if list(self.control.reservations.queue[v]).count(i) > 1:
+                    self.control.unqueue(i, v)
+                continue
+            if self.control.reservations.queued(i, v):
+                if self.link.crosses("left"):
+                    self.link.send("left", {"agv": i, "zone": self.control.zone_of(v)})
+                if self.link.released(self.t, i, v):  # else it lets go when the twin hears
+                    self.control.unqueue(i, v, first=True)
+        self.kept[i] = []
+        self.cut_at[i] = -1
+        self.detouring[i] = False
+        self.kind[i] = IDLE
 
 
 def _segment(

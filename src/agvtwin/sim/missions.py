@@ -9,26 +9,11 @@ destination, stay there (unloading).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
+from agvtwin.control.words import Mission
 
-@dataclass(frozen=True)
-class Mission:
-    """One transport order.
-
-    Attributes:
-        id: its number, in release order.
-        release: seconds after the start at which it becomes known.
-        origin: the station it is picked up at.
-        destination: the station it is delivered to.
-    """
-
-    id: int
-    release: float
-    origin: str
-    destination: str
+__all__ = ["Mission", "listed_missions", "matrix_missions"]
 
 
 def matrix_missions(

@@ -107,7 +107,8 @@ def run_one(run: Run) -> dict[str, Any]:
 def stalled_seconds(sim: Simulation) -> np.ndarray[Any, np.dtype[np.float64]]:
     """How long each AGV has gone without progress at the end of the run: standing with a
     route to drive, or with work and getting no nearer its station (0 for the idle)."""
-    since = np.minimum(sim.last_progress, np.where(sim.working, sim.nearer_at, sim.t))
+    c = sim.control
+    since = np.minimum(sim.last_progress, np.where(c.working, c.nearer_at, sim.t))
     return np.asarray(sim.t - since, dtype=np.float64)
 
 

@@ -1,7 +1,7 @@
 """A fleet on a VDA 5050 broker behind the twin's :class:`~agvtwin.twin.vehicles.VehicleAdapter`:
 the master control.
 
-The second control layer (:class:`~agvtwin.sim.master.MasterControl`: dispatch, planner, zone
+The second control layer (:class:`~agvtwin.control.master.MasterControl`: dispatch, planner, zone
 reservations, closures) runs here; the vehicles run their own first layer. Each AGV gets one
 order for as long as it can go on with it: the zones it may enter now are the order's base,
 the planned rest its horizon, and every change goes out as an order update stitched at the
@@ -65,10 +65,11 @@ from agvtwin.adapters.vda5050.v3_0 import visualization as v3_visualization
 from agvtwin.adapters.vda5050.v3_0.responses import GrantType, Response, Responses
 from agvtwin.adapters.vda5050.v3_0.zone_set import ZoneSetMessage
 from agvtwin.adapters.vda5050.zones import SUPPORTED, zone_of_id, zone_set
+from agvtwin.control.master import MasterControl
+from agvtwin.control.words import Step
 from agvtwin.errors import ParameterError
 from agvtwin.physical.model import AgvParams
 from agvtwin.physical.sensor import RangeScan
-from agvtwin.sim.master import MasterControl, Step
 from agvtwin.twin.events import (
     AlarmCleared,
     AlarmRaised,
@@ -237,7 +238,7 @@ class Vda5050Fleet:
     """The fleet on a broker, as the twin reaches it.
 
     Args:
-        control: the second layer (the scenario's floor, stations, missions).
+        master: the master control, the second layer (the scenario's floor, stations, missions).
         names: the AGVs' names in the twin, in the control's order.
         map_id: the map the nodes lie on (the vehicles' ``mapId``).
         publisher: where messages go (set later with :meth:`connect` for MQTT).
@@ -252,7 +253,7 @@ class Vda5050Fleet:
 
     def __init__(
         self,
-        control: MasterControl,
+        master: MasterControl,
         names: Sequence[str],
         map_id: str,
         publisher: Publisher | None = None,
@@ -263,9 +264,9 @@ class Vda5050Fleet:
         stations: Mapping[str, Mapping[str, Value]] | None = None,
         vehicles: Sequence[tuple[str | None, str]] | None = None,
     ) -> None:
-        if len(names) != control.n:
-            raise ParameterError(f"{len(names)} names for a fleet of {control.n} AGVs")
-        self.control, self.map_id, self.interface = control, map_id, interface
+        if len(names) != master.n:
+            raise ParameterError(f"{len(names)} names for a fleet of {master.n} AGVs")
+        self.master, self.map_id, self.interface = master, map_id, interface
         self.publisher = publisher
         self.on_params = on_params
         self._names = list(names)
@@ -279,7 +280,7 @@ class Vda5050Fleet:
         self._by_serial: dict[str, list[_Agv]] = {}
         for a in self.agvs.values():
             self._by_serial.setdefault(a.serial, []).append(a)
-        self.mapper = StateMapper(control.geometry, control.params.battery_wh)
+        self.mapper = StateMapper(master.geometry, master.params.battery_wh)
         self.figures = FleetFigures()
         self.inbox: queue.Queue[tuple[str, bytes]] = queue.Queue()
         self.arrived = threading.Event()
@@ -290,8 +291,8 @@ class Vda5050Fleet:
         self._shown: dict[str, tuple[str, str, bytes]] = {}  # latest visualization per AGV, unread
         self._wall = wall
         self._clock = clock
-        self._start = clock() - control.t
-        self._now = control.t
+        self._start = clock() - master.t
+        self._now = master.t
         self._outbox: list[Event] = []
         self._carried: dict[int, tuple[str, float | None]] = {}
         self._factsheets: dict[str, Factsheet] = {}
@@ -309,8 +310,8 @@ class Vda5050Fleet:
         self.takeover: Takeover | None = None
         """What this master takes over from an earlier run on the same history (see
         :meth:`take_over`), if anything."""
-        for i in range(control.n):  # nobody is there until heard
-            control.lost(i)
+        for i in range(master.n):  # nobody is there until heard
+            master.lost(i)
 
     # the VehicleAdapter protocol -------------------------------------------------------------
 
@@ -336,13 +337,13 @@ class Vda5050Fleet:
         the caller paces the steps; ``until`` is not waited for)."""
         self.take_in()
         self._silences()
-        control = self.control
-        control.step(self.now)
-        for i in control.stop_charging:
+        master = self.master
+        master.step(self.now)
+        for i in master.stop_charging:
             self._instant(self._names[i], "stopCharging")
-        control.stop_charging.clear()
+        master.stop_charging.clear()
         self._notices()
-        self._orders(control.take_changed())
+        self._orders(master.take_changed())
         self._paths()
         self._refresh_zones()
         for a in self.agvs.values():  # a zone come free is granted now, not at the next state
@@ -355,7 +356,7 @@ class Vda5050Fleet:
         event of this moment, in time order with the states)."""
         self.arrived.clear()
         self._now = max(self._now, self._clock() - self._start)
-        self.control.t = self._now
+        self.master.t = self._now
         self._drain()
         self._notices()
 
@@ -378,9 +379,9 @@ class Vda5050Fleet:
                             a.name, quiet)  # fmt: skip
                 a.silent, a.lost = True, True
                 self.figures.silences += 1
-                self.control.lost(a.index)
+                self.master.lost(a.index)
                 self._notices()
-                self._orders(self.control.take_changed())
+                self._orders(self.master.take_changed())
 
     def poll(self) -> list[Event]:
         """The events since the last poll, in time order; the states among them count in
@@ -399,14 +400,14 @@ class Vda5050Fleet:
 
     def close_zones(self, zones: set[Zone]) -> list[str]:
         """Close exactly these zones in the plan; the AGVs replanned."""
-        control = self.control
-        closed = np.zeros(control.lattice.n_vertices, dtype=np.bool_)
+        master = self.master
+        closed = np.zeros(master.lattice.n_vertices, dtype=np.bool_)
         for a, b in zones:
-            v = control.lattice.vertex_of_zone[a * control.cols + b]
+            v = master.lattice.vertex_of_zone[a * master.cols + b]
             if v >= 0:
                 closed[v] = True
-        replanned = [self._names[i] for i in control.close_zones(closed)]
-        self._orders(control.take_changed())
+        replanned = [self._names[i] for i in master.close_zones(closed)]
+        self._orders(master.take_changed())
         self._paths()
         self._closed = frozenset(z for z in zones if self._vertex_of(f"zone-{z[0]}-{z[1]}") >= 0)
         self._refresh_zones()  # the 3.0 vehicles' BLOCKED zones
@@ -414,15 +415,15 @@ class Vda5050Fleet:
 
     def send_to_charger(self, agv: str, charger: str, until_wh: float, seconds: float) -> None:
         """Send an AGV to charge (the plan takes it there; it charges on arrival)."""
-        self.control.send_to_charger(self._agv(agv).index, charger, until_wh, seconds)
+        self.master.control.send_to_charger(self._agv(agv).index, charger, until_wh, seconds)
 
     def hold_back(self, agv: str, held: bool) -> None:
         """No new missions for this AGV (or again)."""
-        self.control.hold_back(self._agv(agv).index, held)
+        self.master.control.hold_back(self._agv(agv).index, held)
 
     def resolve(self, agv: str) -> None:
         """An escape for this AGV at the next plan step."""
-        self.control.unstick(self._agv(agv).index)
+        self.master.control.unstick(self._agv(agv).index)
 
     def pause(self, agv: str, paused: bool) -> None:
         """``startPause`` or ``stopPause``."""
@@ -432,11 +433,11 @@ class Vda5050Fleet:
 
     def add_mission(self, origin: str, destination: str) -> int:
         """A new mission, released now."""
-        return self.control.add_mission(origin, destination).id
+        return self.master.control.add_mission(origin, destination).id
 
     def missions(self) -> list[MissionInfo]:
         """The missions released so far."""
-        return mission_infos(self.control.by_id, self._carried, self.control.t)
+        return mission_infos(self.master.control.by_id, self._carried, self.master.t)
 
     def poses(self) -> list[Pose]:
         """Every AGV's pose as last reported (where it was planned to stand if never)."""
@@ -446,8 +447,8 @@ class Vda5050Fleet:
         out = []
         for name, a in self.agvs.items():
             if a.pose is None:
-                x, y = self.control.centre(int(self.control.zone[a.index]))
-                wx, wy = self.control.geometry.corner.apply(x, y)
+                x, y = self.master.centre(int(self.master.zone[a.index]))
+                wx, wy = self.master.geometry.corner.apply(x, y)
                 out.append(Pose(name, float(wx), float(wy), 0.0, 0.0))
             else:
                 out.append(a.pose)
@@ -455,9 +456,9 @@ class Vda5050Fleet:
 
     def waiting(self) -> list[tuple[str, Zone, Zone]]:
         """The paper planner's waiting AGVs, waiting zones and collision areas."""
-        control = self.control
-        waits = getattr(control.planner, "waits", {})
-        zone, cols = control.lattice.zone_of_vertex, control.cols
+        master = self.master
+        waits = getattr(master.control.planner, "waits", {})
+        zone, cols = master.lattice.zone_of_vertex, master.cols
         return [
             (self._names[i], divmod(int(zone[w]), cols), divmod(int(zone[c]), cols))
             for i, (w, c) in sorted(waits.items())
@@ -622,7 +623,7 @@ class Vda5050Fleet:
         if not (abs(x) < MAX_COORDINATE and abs(y) < MAX_COORDINATE):
             raise OutOfRangeError(f"a position of ({x:.3g}, {y:.3g}) m lies on no floor")
         speed = math.hypot(vx or 0.0, vy or 0.0)
-        top = a.max_speed if a.max_speed is not None else self.control.setup.params.max_speed
+        top = a.max_speed if a.max_speed is not None else self.master.base_params.max_speed
         if not speed <= 1.25 * top + 0.1:
             raise OutOfRangeError(
                 f"a speed of {speed:.3g} m/s, beyond its top speed of {top:g} m/s"
@@ -682,8 +683,8 @@ class Vda5050Fleet:
             log.warning("%s is %s: planned round until it is heard again", a.name,
                         c.connection_state)  # fmt: skip
             a.lost = True
-            self.control.lost(a.index)
-            self._orders(self.control.take_changed())
+            self.master.lost(a.index)
+            self._orders(self.master.take_changed())
 
     def _factsheet(self, a: _Agv, f: Factsheet) -> None:
         self._factsheets[a.name] = f
@@ -710,7 +711,7 @@ class Vda5050Fleet:
                 if why is not None:
                     unfit[station] = f"{why} (station {station!r})"
                     break
-        self.control.keep_from(a.index, frozenset(unfit))
+        self.master.control.keep_from(a.index, frozenset(unfit))
         why = None
         if unfit:
             first = next(iter(unfit.values()))
@@ -738,25 +739,25 @@ class Vda5050Fleet:
         """The planner's speed and footprint from the factsheets: the slowest AGV's top speed,
         the largest footprint (the control plans one type of AGV)."""
         sheets = list(self._factsheets.values())
-        control = self.control
-        base = control.setup.params
+        master = self.master
+        base = master.base_params
         speed = min([f.physical_parameters.speed_max for f in sheets] + [base.max_speed])
         radius = max([_radius(f) for f in sheets] + [0.0]) or base.footprint_radius
-        params = replace(control.params, max_speed=speed, footprint_radius=radius)
-        if params == control.params:
+        params = replace(master.params, max_speed=speed, footprint_radius=radius)
+        if params == master.params:
             return
-        if 2 * radius + 0.04 >= control.size:
+        if 2 * radius + 0.04 >= master.size:
             log.error("an AGV %.2f m across does not fit the zones of %g m: planning with %.2f m",
-                      2 * radius, control.size, 2 * control.params.footprint_radius)  # fmt: skip
-            params = replace(params, footprint_radius=control.params.footprint_radius)
-        control.params = params
-        control.reach = params.footprint_radius + (control.reach - base.footprint_radius)
+                      2 * radius, master.size, 2 * master.params.footprint_radius)  # fmt: skip
+            params = replace(params, footprint_radius=master.params.footprint_radius)
+        master.params = params
+        master.reach = params.footprint_radius + (master.reach - base.footprint_radius)
         if self.on_params is not None:
             self.on_params(params)
 
     def _state(self, a: _Agv, manufacturer: str, s: State) -> None:
         sent = parse_timestamp(s.timestamp)  # a state whose time cannot be read: refused
-        control, i = self.control, a.index
+        master, i = self.master, a.index
         if a.headers is None:
             a.headers = Headers(a.version, manufacturer, a.serial)
         pos = s.agv_position
@@ -774,7 +775,7 @@ class Vda5050Fleet:
                 log.warning("%s reports order %r, which the master never sent it", a.name,
                             s.order_id)  # fmt: skip
             a.unknown_order = s.order_id
-        x, y = control.grid(pos.x, pos.y)
+        x, y = master.grid(pos.x, pos.y)
         a.pose = Pose(a.name, pos.x, pos.y, pos.theta, speed)
         if a.heard_at is not None:
             a.gaps.append(self.now - a.heard_at)
@@ -789,8 +790,8 @@ class Vda5050Fleet:
             a.mode = s.operating_mode
             if not a.lost:
                 a.lost = True
-                control.lost(i)
-                self._orders(control.take_changed())
+                master.lost(i)
+                self._orders(master.take_changed())
             self._outbox.extend(self.mapper.state(self.now, a.name, s))
             return
         a.mode = s.operating_mode
@@ -817,8 +818,8 @@ class Vda5050Fleet:
             if sender.accepted:
                 a.rejected_in_row = 0
         done = self._done(a, s)
-        problem = control.heard(i, x, y, done, s.battery_state.battery_charge / 100
-                                * control.params.battery_wh)  # fmt: skip
+        problem = master.heard(i, x, y, done, s.battery_state.battery_charge / 100
+                                * master.params.battery_wh)  # fmt: skip
         if problem is not None:
             self.figures.contradicting += 1
             if problem != a.problem:
@@ -837,7 +838,7 @@ class Vda5050Fleet:
             return -1
         done = s.last_node_sequence_id // 2
         running = {x.action_id for x in s.action_states if x.action_status not in DONE_STATES}
-        for step in self.control.base[a.index]:
+        for step in self.master.base[a.index]:
             visit = step.index == done and step.dwell is not None
             if visit and any(act.action_id in running for act in self._actions(a, step)):
                 return done - 1  # arrived, the visit goes on
@@ -852,7 +853,7 @@ class Vda5050Fleet:
                 self._instant(a.name, "cancelOrder")
             return
         a.cancelling, a.hibernated = False, False
-        problem = self.control.rejoin(a.index, x, y, keep)
+        problem = self.master.rejoin(a.index, x, y, keep)
         if problem is not None:
             if problem != a.problem:
                 log.warning("%s cannot be planned: %s", a.name, problem)
@@ -863,7 +864,7 @@ class Vda5050Fleet:
             if a.orders:
                 self.figures.reinitialised += 1
                 log.info("%s re-initialised in zone %s", a.name,
-                         self._zone(int(self.control.zone[a.index])))  # fmt: skip
+                         self._zone(int(self.master.zone[a.index])))  # fmt: skip
         a.lost, a.problem = False, None
         if a.paused:
             self._instant(a.name, "startPause")
@@ -892,26 +893,26 @@ class Vda5050Fleet:
         earlier run's order (the zones of that base stay closed to the others); then its
         missions are settled (delivered, carried on, or given again) and it goes on to be
         re-initialised (True; its order's horizon is cancelled)."""
-        takeover, control, i = self.takeover, self.control, a.index
+        takeover, master, i = self.takeover, self.master, a.index
         if takeover is None:
             return True
         settled = takeover.settle(a.name, s)
         if settled is None:
             self._hold(a, takeover.zones_of(s))
-            control.seen_at(i, x, y)
+            master.seen_at(i, x, y)
             return False
         had = takeover.carried.get(a.name, [])
         carried = [] if settled.carried is None else [settled.carried]
         for m in (*settled.delivered, *carried):
-            if not control.take_out(m) and m not in had:
+            if not master.control.take_out(m) and m not in had:
                 log.error("%s reports mission %d done, which was given again already", a.name,
                           m)  # fmt: skip
         for m in settled.delivered:
-            control.delivered_before(i, m)
+            master.control.delivered(i, m)
         if settled.carried is not None:
-            control.carry_on(i, settled.carried)
+            master.control.carry_on(i, settled.carried)
         for m in settled.again:
-            control.give_again(i, m)
+            master.control.give_again(i, m)
         if s.battery_state.charging:  # the charging errand was the earlier master's
             self._instant(a.name, "stopCharging")
         if had or settled.delivered:
@@ -923,9 +924,9 @@ class Vda5050Fleet:
     def _hold(self, a: _Agv, zones: Sequence[Zone], exact: bool = True) -> None:
         """Absent AGV ``a`` holds these zones too (an earlier master released them to it;
         not ``exact``: the history's count of them, which may reach beyond)."""
-        cols, to_vertex = self.control.cols, self.control.lattice.vertex_of_zone
+        cols, to_vertex = self.master.cols, self.master.lattice.vertex_of_zone
         vertices = [int(to_vertex[r * cols + c]) for r, c in zones]
-        taken = self.control.hold_zones(a.index, [v for v in vertices if v >= 0])
+        taken = self.master.hold_zones(a.index, [v for v in vertices if v >= 0])
         if taken and exact:
             log.warning("%s may still drive into %s, which another AGV holds", a.name,
                         ", ".join(str(self._zone(v)) for v in taken))  # fmt: skip
@@ -944,7 +945,7 @@ class Vda5050Fleet:
     def _restart(self, a: _Agv) -> None:
         a.lost = True
         a.sender = None
-        self.control.lost(a.index)
+        self.master.lost(a.index)
 
     # what is sent ---------------------------------------------------------------------------------
 
@@ -962,22 +963,22 @@ class Vda5050Fleet:
             self._send(a)
 
     def _send(self, a: _Agv) -> None:
-        control, i = self.control, a.index
-        base = list(control.base[i])
-        horizon = control.horizon(i)
+        master, i = self.master, a.index
+        base = list(master.base[i])
+        horizon = master.horizon(i)
         if a.sender is None or a.stitch is None:
             assert a.headers is not None and a.manufacturer is not None
             a.orders += 1
             order_id = new_order_id(a.name, self.run, a.orders)
             a.order_ids.add(order_id)
-            start = Step(0, int(control.zone[i]))  # where it stands, before its base
+            start = Step(0, int(master.zone[i]))  # where it stands, before its base
             track = OrderTrack(order_id, self._zone(start.vertex))
             a.sender = OrderSender(
                 self.publisher or _NOWHERE, self._topic(a, "order"), a.headers, track,
                 self.map_id, self._centre, a.max_nodes, encode=partial(self._encode, a),
             )  # fmt: skip
             a.stitch, new = start, base
-            deviation = control.size / math.sqrt(2)
+            deviation = master.size / math.sqrt(2)
         else:
             new = [s for s in base if s.index > a.stitch.index]
             if not new and tuple(horizon) == a.sent_horizon:
@@ -1004,7 +1005,7 @@ class Vda5050Fleet:
         if kind == "charge":
             return [Action(action_type="startCharging", action_id=action_id(order, step.index,
                            kind, None), blocking_type="HARD")]  # fmt: skip
-        mission = self.control.by_id[step.dwell.mission]
+        mission = self.master.control.by_id[step.dwell.mission]
         station = mission.destination if kind == "drop" else mission.origin
         values: dict[str, Value] = {**self._stations.get(station, {}),
                                     "duration": step.dwell.seconds}  # fmt: skip
@@ -1077,9 +1078,9 @@ class Vda5050Fleet:
         one, 6.4, and a base cannot be taken back), which is BLOCKED once let go of."""
         if not any(a.zones for a in self.agvs.values()):
             return
-        control = self.control
+        master = self.master
         held: set[Zone] = set()
-        for zones in control.held:
+        for zones in master.held:
             held.update(self._zone(v) for v in zones)
         blocked = frozenset(self._closed - held)
         if blocked != self._blocked:
@@ -1097,10 +1098,10 @@ class Vda5050Fleet:
         set_id = f"{self.map_id}-{self.run}-{self._zone_sets}"
         if a.zone_set == set_id:
             return
-        control = self.control
-        free = [(int(z) // control.cols, int(z) % control.cols)
-                for z in control.lattice.zone_of_vertex.tolist()]  # fmt: skip
-        zones = zone_set(control.geometry, free, set(self._blocked), self.map_id, set_id)
+        master = self.master
+        free = [(int(z) // master.cols, int(z) % master.cols)
+                for z in master.lattice.zone_of_vertex.tolist()]  # fmt: skip
+        zones = zone_set(master.geometry, free, set(self._blocked), self.map_id, set_id)
         if a.zone_limit is not None and len(zones.zones) > a.zone_limit:
             log.warning("%s takes at most %d zones per set, the floor has %d: it gets orders "
                         "alone, without zones", a.name, a.zone_limit, len(zones.zones))  # fmt: skip
@@ -1150,7 +1151,7 @@ class Vda5050Fleet:
         set the master did not send. A grant stands for its request (a grant is withdrawn only
         by REVOKED, 6.4.3, which the master never sends), and goes again after a second
         unheard."""
-        control, now = self.control, self.now
+        master, now = self.master, self.now
         prefix = f"{self.map_id}-"  # the zone sets of this master and its earlier runs
         out: list[Response] = []
         for r in a.requests:
@@ -1164,7 +1165,7 @@ class Vda5050Fleet:
                 v = self._vertex_of(r.zone_id)
                 if r.request_type != "ACCESS" or not r.zone_set_id.startswith(prefix) or v < 0:
                     grant = "REJECTED"
-                elif control.reservations.holds(a.index, v) and not any(
+                elif master.control.reservations.holds(a.index, v) and not any(
                     r.zone_id in b.inside for b in self.agvs.values() if b is not a
                 ):
                     grant = "GRANTED"
@@ -1186,30 +1187,30 @@ class Vda5050Fleet:
 
     def _vertex_of(self, zone_id: str) -> int:
         """The vertex of the floor zone a zone id names (-1: none of the floor's free zones)."""
-        control = self.control
+        master = self.master
         zone = zone_of_id(zone_id)
-        rows = control.lattice.vertex_of_zone.size // control.cols
-        if zone is None or zone[0] >= rows or zone[1] >= control.cols:
+        rows = master.lattice.vertex_of_zone.size // master.cols
+        if zone is None or zone[0] >= rows or zone[1] >= master.cols:
             return -1
-        return int(control.lattice.vertex_of_zone[zone[0] * control.cols + zone[1]])
+        return int(master.lattice.vertex_of_zone[zone[0] * master.cols + zone[1]])
 
     def _notices(self) -> None:
-        control = self.control
-        for n in control.notices:
+        master = self.master
+        for n in master.control.notices:
             event = notice_event(n, self._names[n.agv], self._carried)
             if event is not None:
                 self._outbox.append(event)
-        control.notices.clear()
+        master.control.notices.clear()
 
     def _paths(self) -> None:
         """A :class:`PathPlanned` for each AGV whose way changed."""
-        control, cols, t = self.control, self.control.cols, self.now
-        for i, way in enumerate(control.ways()):
+        master, cols, t = self.master, self.master.cols, self.now
+        for i, way in enumerate(master.control.ways()):
             a = self.agvs[self._names[i]]
             if way is a.way:
                 continue  # the same way as last time (the control keeps it while unchanged)
             a.way = way
-            zones = control.lattice.zone_of_vertex[np.array(way)]
+            zones = master.lattice.zone_of_vertex[np.array(way)]
             path = tuple((int(z) // cols, int(z) % cols) for z in zones)
             if path != a.path and a.name in self.mapper.seen:  # the twin knows it: a state
                 a.path = path
@@ -1223,11 +1224,11 @@ class Vda5050Fleet:
         return self.agvs[name]
 
     def _zone(self, v: int) -> Zone:
-        a, b = divmod(int(self.control.lattice.zone_of_vertex[v]), self.control.cols)
+        a, b = divmod(int(self.master.lattice.zone_of_vertex[v]), self.master.cols)
         return (a, b)
 
     def _centre(self, zone: Zone) -> tuple[float, float]:
-        x, y = self.control.geometry.centres(zone[0], zone[1])
+        x, y = self.master.geometry.centres(zone[0], zone[1])
         return float(x), float(y)
 
 

@@ -1,9 +1,7 @@
-"""The second control layer alone, for vehicles that run their own first layer (VDA 5050's
-master control).
+"""The second control layer for vehicles that run their own first layer (VDA 5050's master
+control): the :class:`~agvtwin.control.runtime.Control` runtime, fed by what the vehicles
+report.
 
-:class:`MasterControl` is the engine's second layer (:mod:`~agvtwin.sim.second_layer`: dispatch,
-the lifelong planner, parking, charging errands, zone reservations, closures) without the
-engine's first layer and physics: the vehicles drive themselves and report where they are.
 Each AGV's plan is a list of *steps*, what an order's nodes are: a zone to drive into, or a
 station visit where it stands (``pick``, ``drop``, ``charge``). A planned step becomes part
 of the AGV's *base* (it may drive it now; it cannot be taken back) when the AGV heads the
@@ -11,9 +9,10 @@ zone's queue; the steps after it are the *horizon* and change as the plan does. 
 released from what the vehicle reports: when its footprint (plus the tracking margin) has
 left a zone behind it, the zone is the next AGV's.
 
-This is the ``[second]`` cut of the hybrid configuration (:mod:`agvtwin.sim.link`) with a
-real network at it; the adapter (:mod:`agvtwin.adapters.vda5050.fleet`) turns steps into
-orders and reports into calls of :meth:`MasterControl.heard`.
+:class:`MasterControl` is the vehicles' side of the runtime's interface
+(:class:`~agvtwin.control.words.Vehicles`) for such a fleet; the adapter
+(:mod:`agvtwin.adapters.vda5050.fleet`) turns steps into orders and reports into calls of
+:meth:`MasterControl.heard`.
 """
 
 from __future__ import annotations
@@ -21,106 +20,99 @@ from __future__ import annotations
 import logging
 import math
 from collections import deque
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
+from agvtwin.control.runtime import Control, ControlOptions
+from agvtwin.control.words import Dwell, Mission, Step
 from agvtwin.floor.domain import ZoneGeometry
-from agvtwin.planning.lattice import lattice_of
-from agvtwin.sim.closures import Closures
-from agvtwin.sim.link import Link
-from agvtwin.sim.second_layer import SecondLayer
-from agvtwin.sim.state import TRACKING, Dwell, Metrics, Notice, Setup, SimOptions
+from agvtwin.floor.graph import FloorGraph
+from agvtwin.physical.model import AgvParams
 
 log = logging.getLogger(__name__)
 
-
-@dataclass(frozen=True)
-class Step:
-    """One node of an AGV's order: drive into zone ``vertex``, or (``dwell`` given) stand
-    there for a station visit. ``index`` counts the AGV's steps since its order began (node
-    ``index`` has sequence id ``2 * index``)."""
-
-    index: int
-    vertex: int
-    dwell: Dwell | None = None
-
-    @property
-    def action(self) -> str | None:
-        """The visit's action: ``pick``, ``drop``, ``charge`` (None: a zone entry)."""
-        if self.dwell is None:
-            return None
-        if self.dwell.charge:
-            return "charge"
-        return "drop" if self.dwell.delivery else "pick"
+TRACKING = 0.02
+"""Metres a vehicle may stray from its path: zones are released as if its footprint were this
+much larger (as the simulated first layer does)."""
 
 
-class MasterControl(SecondLayer, Closures):
+class MasterControl:
     """The second layer of a fleet that reports its own positions.
 
     Args:
-        setup: the floor, stations, missions and the AGVs' parameters; ``starts`` are where
-            the AGVs are taken to stand until they report.
+        graph: the floor's zone graph.
+        stations: zone ``(a, b)`` of each named station.
+        starts: the zones the AGVs are taken to stand in until they report.
+        missions: the missions.
+        params: the AGVs' parameters (one type for the fleet; footprint and top speed).
         options: planner, seed, dwell, how far plans run ahead.
     """
 
-    def __init__(self, setup: Setup, options: SimOptions = SimOptions()) -> None:
-        self.setup, self.options, self.params = setup, options, setup.params
-        graph = setup.graph
-        self.lattice = lattice_of(graph)
+    def __init__(
+        self,
+        graph: FloorGraph,
+        stations: dict[str, tuple[int, int]],
+        starts: list[tuple[int, int]],
+        missions: list[Mission],
+        params: AgvParams,
+        options: ControlOptions = ControlOptions(),
+    ) -> None:
+        self.control = Control(graph, stations, starts, missions, params.max_speed, options)
+        """The second layer's runtime (dispatch, plans, reservations, closures)."""
+        self.control.attach(self)
+        self.base_params = self.params = params
+        self.lattice = self.control.lattice
         self.size = graph.geometry.zone_size
         self.cols = graph.shape[1]
+        self.rows = graph.shape[0]
         self.geometry: ZoneGeometry = graph.geometry
-        self.reach = self.params.footprint_radius + TRACKING
-        self.link = Link(options.link, options.start)  # counts orders; no simulated network
-        self.metrics = Metrics()
-        starts = self._start_second_layer(setup, options)
-        n = self.n
-        self.zone = starts.astype(np.int64).copy()
+        self.reach = params.footprint_radius + TRACKING
+        starts_v = self.control.starts
+        n = self.n = self.control.n
+        self.zone = starts_v.astype(np.int64).copy()
         """The zone each AGV last reported standing in (vertex)."""
-        self.dirty = np.ones(n, dtype=np.bool_)
-        """AGVs whose order changed since :meth:`take_changed`."""
-        self.aim = np.full(n, -1, dtype=np.int64)
-        self.best = np.zeros(n, dtype=np.int64)
-        self.nearer_at = np.full(n, options.start)
         self.base: list[deque[Step]] = [deque() for _ in range(n)]
         """Each AGV's steps released to it and not yet done, in order."""
-        self.held: list[deque[int]] = [deque([int(v)]) for v in starts.tolist()]
+        self.held: list[deque[int]] = [deque([int(v)]) for v in starts_v.tolist()]
         """The zones each AGV holds, from the one it is leaving to the last of its base."""
         self.next_index = np.ones(n, dtype=np.int64)  # the index of each AGV's next step
         self.visiting: list[tuple[Step, float] | None] = [None] * n  # a visit going on, since
-        self.charge_wh = np.full(n, self.params.battery_wh)
+        self.charge_wh = np.full(n, params.battery_wh)
         self.stop_charging: list[int] = []
         """AGVs to be told to stop charging (their visit is over)."""
-        # what the engine's closures and ways read of a first layer that is not here
-        self.exit = np.full(n, -1, dtype=np.int64)
-        self.cut_at = np.full(n, -1, dtype=np.int64)
-        self.todo = [deque() for _ in range(n)]
         self.asked_closed = np.zeros(self.lattice.n_vertices, dtype=np.bool_)
         """The zones the twin closed (absent AGVs' zones are closed on top of them)."""
         self._absence_changed = False
-        self._ways: dict[int, tuple[tuple[object, ...], list[int]]] = {}
+
+    @property
+    def t(self) -> float:
+        """The second layer's clock."""
+        return self.control.t
+
+    @t.setter
+    def t(self, t: float) -> None:
+        self.control.t = t
 
     # the clock ------------------------------------------------------------------------------
 
     def step(self, t: float) -> None:
         """Dispatch, plan (when due) and release planned steps into the bases, at time ``t``."""
-        self.t = t
+        c = self.control
+        c.t = t
         if self._absence_changed:
             self._absence_changed = False
-            super().close_zones(self.asked_closed | self._absent_zones())
-        self._dispatch()
-        if self._plan_due():
-            self._plan()
+            c.close_zones(self.asked_closed | self._absent_zones())
+        c.step(t)
         for i in range(self.n):
             self._commit(i)
             self._visit_over(i)
 
     def take_changed(self) -> list[int]:
         """The AGVs whose base or horizon changed since the last call."""
-        out = np.flatnonzero(self.dirty).tolist()
-        self.dirty[:] = False
+        dirty = self.control.dirty
+        out = np.flatnonzero(dirty).tolist()
+        dirty[:] = False
         return out
 
     # what an order holds ----------------------------------------------------------------------
@@ -129,7 +121,7 @@ class MasterControl(SecondLayer, Closures):
         """AGV i's planned steps after its base (numbered on from it; they may change)."""
         out, k = [], int(self.next_index[i])
         last = self.base[i][-1].vertex if self.base[i] else int(self.held[i][-1])
-        for entry in self.route[i]:
+        for entry in self.control.route[i]:
             if isinstance(entry, Dwell):
                 out.append(Step(k, last, entry))
             else:
@@ -142,15 +134,16 @@ class MasterControl(SecondLayer, Closures):
         """Move the planned steps AGV i may take now from its route into its base: zones it
         heads the queue of (one it still reaches into from an earlier visit only when no other
         AGV is queued there in between), and the visits after them."""
-        if self.absent[i]:
+        c = self.control
+        if c.absent[i]:
             return
-        route, r = self.route[i], self.reservations
+        route, r = c.route[i], c.reservations
         last = self.base[i][-1].vertex if self.base[i] else int(self.held[i][-1])
         while route:
             entry = route[0]
             if isinstance(entry, Dwell):
                 step = Step(int(self.next_index[i]), last, entry)
-            elif r.holds(i, entry) and not self.blocked[entry]:
+            elif r.holds(i, entry) and not c.blocked[entry]:
                 held = self.held[i]
                 if entry in held:  # it holds the zone from an earlier visit
                     behind = int(self.zone[i]) in held and (
@@ -169,7 +162,7 @@ class MasterControl(SecondLayer, Closures):
             route.popleft()
             self.base[i].append(step)
             self.next_index[i] += 1
-            self.dirty[i] = True
+            c.dirty[i] = True
 
     # what the vehicles report -------------------------------------------------------------------
 
@@ -182,6 +175,7 @@ class MasterControl(SecondLayer, Closures):
             None, or why the report contradicts the AGV's order (it is then not used): the
             AGV stands outside every zone it holds, or reports a step it was never given.
         """
+        c = self.control
         self.charge_wh[i] = charge_wh
         base = self.base[i]
         if done >= int(self.next_index[i]):
@@ -190,11 +184,11 @@ class MasterControl(SecondLayer, Closures):
         if zone is None or zone not in self.held[i]:
             if zone is None:
                 return "reports standing off the floor"
-            return f"reports standing in zone {self._zone_of(zone)}, which it does not hold"
+            return f"reports standing in zone {c.zone_of(zone)}, which it does not hold"
         while base and base[0].index <= done:
             step = base.popleft()
             if step.dwell is None:
-                self.pending[i] -= 1
+                c.pending[i] -= 1
                 self.zone[i] = step.vertex
             else:
                 self._visited(i, step)
@@ -204,7 +198,7 @@ class MasterControl(SecondLayer, Closures):
         for v in behind:
             if not self._touches(x, y, v):
                 held.remove(v)
-                self._pass_on(self.reservations.release(i, v))
+                c.left(i, v)
         return None
 
     def _visited(self, i: int, step: Step) -> None:
@@ -213,10 +207,9 @@ class MasterControl(SecondLayer, Closures):
         assert d is not None
         if d.charge:
             self.visiting[i] = (step, self.t)
-            self.charging[i] = True
-            self.notices.append(Notice(self.t, i, "charging", self.errand_name[i]))
+            self.control.charging_began(i)
         elif d.delivery:
-            self.notices.append(Notice(self.t, i, "delivered", d.mission))
+            self.control.delivered(i, d.mission)
 
     def _visit_over(self, i: int) -> None:
         """A charge ends when the battery reaches its target or the time is up."""
@@ -224,32 +217,25 @@ class MasterControl(SecondLayer, Closures):
         if visit is None:
             return
         _, since = visit
-        if self.charge_wh[i] >= self.charge_to[i] or self.t - since >= self.charge_for[i]:
+        c = self.control
+        if self.charge_wh[i] >= c.charge_to[i] or self.t - since >= c.charge_for[i]:
             self.visiting[i] = None
-            self.charging[i] = False
-            self.errand[i] = -1
-            self.errand_planned[i] = False
-            self.errand_name[i] = None
             self.stop_charging.append(i)
-            self.notices.append(Notice(self.t, i, "charged"))
+            c.charged(i)
 
     def lost(self, i: int) -> None:
         """AGV i can no longer be reached: it keeps the zones it holds (it may still drive
         its base), its planned steps go, and a mission it has not picked up yet goes back to
         the line."""
-        if self.absent[i]:
+        c = self.control
+        if c.absent[i]:
             return
-        self.absent[i] = True
+        c.absent[i] = True
         self._absence_changed = True
-        self._drop_route(i, 0)
-        self.front[i] = self.base[i][-1].vertex if self.base[i] else int(self.held[i][-1])
-        m = self.mission[i]
-        if m is not None and self.phase[i] == 0:  # not picked up, nor planned to be
-            self.mission[i] = None
-            self.working[i] = False
-            self.waiting.appendleft(m)
-            self.notices.append(Notice(self.t, i, "withdrawn", m.id))
-        self.dirty[i] = True
+        c.drop_route(i, 0)
+        c.front[i] = self.base[i][-1].vertex if self.base[i] else int(self.held[i][-1])
+        c.give_back(i)
+        c.dirty[i] = True
 
     def rejoin(self, i: int, x: float, y: float, keep_order: bool) -> str | None:
         """AGV i is heard again at ``(x, y)``. With ``keep_order`` (it still runs the order
@@ -260,28 +246,31 @@ class MasterControl(SecondLayer, Closures):
             None, or why it cannot go on: it stands off the floor, or in a zone that is
             another AGV's (it stays unplanned until moved; see :meth:`rejoin` again).
         """
+        c = self.control
         zone = self._vertex_at(x, y)
         if zone is None:
             return "it reports a position off the floor"
+        r = c.reservations
         touched = self._touched(x, y)
-        others = [v for v in touched if not self.reservations.queued(i, v)
-                  and self.reservations.head[v] >= 0]  # fmt: skip
+        others = [v for v in touched if not r.queued(i, v) and r.head[v] >= 0]
         if keep_order and zone in self.held[i]:
-            self.absent[i] = False
+            c.absent[i] = False
             self._absence_changed = True
-            self.dirty[i] = True
+            c.dirty[i] = True
             return None
         if others:
-            return f"it stands in zone {self._zone_of(others[0])}, which another AGV holds"
-        r = self.reservations
+            return f"it stands in zone {c.zone_of(others[0])}, which another AGV holds"
         for v in list(self.held[i]):  # let go of everything but where it stands
             if v not in touched:
-                self._pass_on(r.release(i, v) if r.holds(i, v) else r.withdraw(i, v, first=True))
+                if r.holds(i, v):
+                    c.left(i, v)
+                else:
+                    c.unqueue(i, v, first=True)
         for step in self.base[i]:
             if step.dwell is not None:
-                self._undo_visit(i, step.dwell)
+                c.undo_visit(i, step.dwell)
             else:
-                self.pending[i] -= 1
+                c.pending[i] -= 1
         self.base[i].clear()
         for v in touched:
             if not r.queued(i, v):
@@ -293,15 +282,15 @@ class MasterControl(SecondLayer, Closures):
         for v in touched:
             only = np.zeros(self.lattice.n_vertices, dtype=np.bool_)
             only[v] = True
-            cut += [j for j in r.after(i, v) if self._cut(j, only)]
-        self._cascade(cut)
+            cut += [j for j in r.after(i, v) if c.cut(j, only)]
+        c.cascade(cut)
         self.zone[i] = zone
-        self.front[i] = zone
+        c.front[i] = zone
         self.next_index[i] = 1
         self.visiting[i] = None
-        self.absent[i] = False
+        c.absent[i] = False
         self._absence_changed = True
-        self.dirty[i] = True
+        c.dirty[i] = True
         return None
 
     # a master started again (agvtwin.adapters.vda5050.restart) --------------------------------
@@ -314,8 +303,9 @@ class MasterControl(SecondLayer, Closures):
         Returns:
             the zones of those that another AGV holds or is queued for (not held).
         """
-        assert self.absent[i], "only an absent AGV is given zones to hold"
-        r, taken = self.reservations, []
+        c = self.control
+        assert c.absent[i], "only an absent AGV is given zones to hold"
+        r, taken = c.reservations, []
         for v in zones:
             if v in self.held[i]:
                 continue
@@ -334,43 +324,70 @@ class MasterControl(SecondLayer, Closures):
         if v is not None and v in self.held[i]:
             self.zone[i] = v
 
-    def take_out(self, mission: int) -> bool:
-        """Take a mission out of the line (released or not) before it is given; False when
-        it is not in the line (given already, or unknown)."""
-        for line in (self.waiting, self.future):
-            for m in line:
-                if m.id == mission:
-                    line.remove(m)
-                    return True
-        return False
+    # closed zones --------------------------------------------------------------------------------
 
-    def delivered_before(self, i: int, mission: int) -> None:
-        """AGV i delivered a mission under an earlier master (its state shows the drop done):
-        a notice, as for a delivery now."""
-        self.notices.append(Notice(self.t, i, "delivered", mission))
+    def close_zones(self, closed: NDArray[np.bool_]) -> list[int]:
+        """Close the zones the twin asks for, and every zone an absent AGV holds: the others
+        are planned round it, not queued behind it, until it is heard again."""
+        self.asked_closed = np.asarray(closed, dtype=np.bool_).copy()
+        self._absence_changed = False
+        return self.control.close_zones(self.asked_closed | self._absent_zones())
 
-    def give_again(self, i: int, mission: int) -> None:
-        """A mission AGV i had under an earlier master and never picked up: taken from it,
-        first in line again."""
-        self.waiting.appendleft(self.by_id[mission])
-        self.notices.append(Notice(self.t, i, "withdrawn", mission))
+    def _absent_zones(self) -> NDArray[np.bool_]:
+        out = np.zeros(self.lattice.n_vertices, dtype=np.bool_)
+        for i in np.flatnonzero(self.control.absent).tolist():
+            out[list(self.held[i])] = True
+        return out
 
-    def carry_on(self, i: int, mission: int) -> None:
-        """AGV i carries a mission's load (picked up under an earlier master): it goes on to
-        the destination and drops it there."""
-        self.mission[i] = self.by_id[mission]
-        self.working[i] = True
-        self.phase[i] = 1
-        self.nearer_at[i] = self.t
-        self.dirty[i] = True
-        self.notices.append(Notice(self.t, i, "assigned", mission))
+    # what the runtime asks of the vehicles (control.words.Vehicles) ------------------------------
+
+    def holds(self, i: int, v: int) -> bool:
+        """Whether zone v is AGV i's to enter now (it hears of it with its next order)."""
+        return self.control.reservations.holds(i, v)
+
+    def taken(self, i: int) -> list[int]:
+        """The zone AGV i stands in, then its base."""
+        way = [int(self.zone[i])]
+        for s in self.base[i]:
+            if s.vertex != way[-1]:
+                way.append(s.vertex)
+        return way
+
+    def cut(self, i: int, closed: NDArray[np.bool_]) -> int | None:
+        """Cut AGV i's planned steps before the first closed zone on them; its base cannot be
+        taken back (VDA 5050 has no way short of cancelling the order): the vehicle's own
+        safety keeps it off an obstacle there."""
+        c = self.control
+        if c.absent[i]:
+            return None  # nothing planned; what it holds is closed because it holds it
+        route = c.route[i]
+        k = next((k for k, e in enumerate(route) if isinstance(e, int) and closed[e]), None)
+        if k is None:
+            if any(closed[s.vertex] for s in self.base[i]):
+                log.info("AGV %d: a closed zone lies in its released base", i)
+            return None
+        c.drop_route(i, k)
+        c.dirty[i] = True
+        ints = [e for e in route if isinstance(e, int)]
+        if ints:
+            return ints[-1]
+        return self.base[i][-1].vertex if self.base[i] else int(self.held[i][-1])
 
     # geometry -----------------------------------------------------------------------------------
 
+    def centre(self, v: int) -> tuple[float, float]:
+        """Grid-frame centre of zone vertex v."""
+        a, b = divmod(int(self.lattice.zone_of_vertex[v]), self.cols)
+        return (b + 0.5) * self.size, -(a + 0.5) * self.size
+
+    def grid(self, x: float, y: float) -> tuple[float, float]:
+        """Grid-frame metres of a map point."""
+        gx, gy = self.geometry.corner.invert(x, y)
+        return float(gx), float(gy)
+
     def _vertex_at(self, x: float, y: float) -> int | None:
         a, b = math.floor(-y / self.size), math.floor(x / self.size)
-        rows = self.setup.graph.shape[0]
-        if not (0 <= a < rows and 0 <= b < self.cols):
+        if not (0 <= a < self.rows and 0 <= b < self.cols):
             return None
         v = int(self.lattice.vertex_of_zone[a * self.cols + b])
         return v if v >= 0 else None
@@ -388,83 +405,11 @@ class MasterControl(SecondLayer, Closures):
         here = self._vertex_at(x, y)
         out = [] if here is None else [here]
         a, b = math.floor(-y / self.size), math.floor(x / self.size)
-        rows = self.setup.graph.shape[0]
         for da in (-1, 0, 1):
             for db in (-1, 0, 1):
                 aa, bb = a + da, b + db
-                if 0 <= aa < rows and 0 <= bb < self.cols:
+                if 0 <= aa < self.rows and 0 <= bb < self.cols:
                     v = int(self.lattice.vertex_of_zone[aa * self.cols + bb])
                     if v >= 0 and v != here and self._touches(x, y, v):
                         out.append(v)
-        return out
-
-    def grid(self, x: float, y: float) -> tuple[float, float]:
-        """Grid-frame metres of a map point."""
-        gx, gy = self.geometry.corner.invert(x, y)
-        return float(gx), float(gy)
-
-    # what the engine's second layer asks of a first layer ----------------------------------------
-
-    def _holds(self, i: int, v: int) -> bool:
-        return self.reservations.holds(i, v)
-
-    def _pass_on(self, nxt: int) -> None:
-        if nxt >= 0:
-            self.dirty[nxt] = True
-
-    def close_zones(self, closed: NDArray[np.bool_]) -> list[int]:
-        """Close the zones the twin asks for, and every zone an absent AGV holds: the others
-        are planned round it, not queued behind it, until it is heard again."""
-        self.asked_closed = np.asarray(closed, dtype=np.bool_).copy()
-        self._absence_changed = False
-        return super().close_zones(self.asked_closed | self._absent_zones())
-
-    def _absent_zones(self) -> NDArray[np.bool_]:
-        out = np.zeros(self.lattice.n_vertices, dtype=np.bool_)
-        for i in np.flatnonzero(self.absent).tolist():
-            out[list(self.held[i])] = True
-        return out
-
-    def _cut(self, i: int, closed: NDArray[np.bool_]) -> bool:
-        """Cut AGV i's planned steps before the first closed zone on them; its base cannot be
-        taken back (VDA 5050 has no way short of cancelling the order): the vehicle's own
-        safety keeps it off an obstacle there."""
-        if self.absent[i]:
-            return False  # nothing planned; what it holds is closed because it holds it
-        k = next((k for k, e in enumerate(self.route[i]) if isinstance(e, int) and closed[e]),
-                 None)  # fmt: skip
-        if k is None:
-            if any(closed[s.vertex] for s in self.base[i]):
-                log.info("AGV %d: a closed zone lies in its released base", i)
-            return False
-        self._drop_route(i, k)
-        ints = [e for e in self.route[i] if isinstance(e, int)]
-        if ints:
-            self.front[i] = ints[-1]
-        else:
-            self.front[i] = self.base[i][-1].vertex if self.base[i] else int(self.held[i][-1])
-        self.dirty[i] = True
-        return True
-
-    def ways(self) -> list[list[int]]:
-        """Every AGV's way: the zone it is in, its base, its horizon, then the shortest way on
-        to its target (vertex ids). Worked out again only for the AGVs whose plan, zone or
-        target changed (or when closures changed the distances)."""
-        targets = self._targets().target
-        out = []
-        for i in range(self.n):
-            planned = [s.vertex for s in self.base[i]]
-            planned += [e for e in self.route[i] if isinstance(e, int)]
-            key = (int(self.zone[i]), tuple(planned), int(targets[i]), id(self.tables))
-            cached = self._ways.get(i)
-            if cached is not None and cached[0] == key:
-                out.append(cached[1])
-                continue
-            way = [int(self.zone[i])]
-            for v in planned:
-                if v != way[-1]:
-                    way.append(v)
-            way = self._way_on(way, int(targets[i]))
-            self._ways[i] = (key, way)
-            out.append(way)
         return out

@@ -1,6 +1,19 @@
-"""The second control layer in the engine: missions to AGVs, the lifelong planner's steps
-onto routes and zone queues, turns for dead ends and stations, parking, charging errands, the
-way each AGV is shown to take.
+"""The second control layer at run time: missions to AGVs, the lifelong planner's steps onto
+routes and zone queues, turns for dead ends and stations, parking, charging errands, closed
+zones, and the way each AGV is shown to take.
+
+:class:`Control` has one interface to the layer below it, whether the vehicles are simulated
+(:mod:`agvtwin.sim`) or real (:mod:`agvtwin.control.master`, for VDA 5050):
+
+- **out**: each AGV's *route* (:attr:`Control.route`: zones to enter and station visits, in
+  order, appended as the plan goes on; the vehicles' side takes them from the front), the
+  *grants* (:attr:`Control.reservations`: an AGV may enter a zone when it heads its queue), the
+  *cuts* (:meth:`Control.close_zones` returns the AGVs replanned) and :attr:`Control.notices`;
+- **in**: the vehicles' reports, zones left (:meth:`Control.left`), visits done
+  (:meth:`Control.charging_began`, :meth:`Control.charged`, :meth:`Control.delivered`),
+  the clock (:meth:`Control.step`), and the twin's and operator's requests (missions,
+  closures, charging errands, holds);
+- what it asks of the vehicles' side: :class:`~agvtwin.control.words.Vehicles`.
 """
 
 from __future__ import annotations
@@ -8,13 +21,19 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
+from agvtwin.control.places import holding_place, parking_spot, staging_place
+from agvtwin.control.reservations import Reservations
+from agvtwin.control.traffic import break_cycles, parking_zones, passable_round, traffic_flow
+from agvtwin.control.words import Dwell, Metrics, Mission, Notice, Vehicles
 from agvtwin.errors import ParameterError
+from agvtwin.floor.graph import FloorGraph
 from agvtwin.planning.admission import GO, NEXT, admit, has_room, load, stay_put
-from agvtwin.planning.lattice import UNREACHABLE, bfs_distances
+from agvtwin.planning.lattice import UNREACHABLE, Lattice, bfs_distances, lattice_of
 from agvtwin.planning.lifelong import (
     MOVE_WAIT,
     DistanceTables,
@@ -23,74 +42,109 @@ from agvtwin.planning.lifelong import (
     PaperPlanner,
 )
 from agvtwin.planning.topology import dead_ends
-from agvtwin.sim.missions import Mission
-from agvtwin.sim.reservations import Reservations
-from agvtwin.sim.state import (
-    ESCAPES,
-    PLAN_DEPTH,
-    PLAN_PERIOD,
-    STALL_STEPS,
-    Dwell,
-    EngineState,
-    Notice,
-    Setup,
-    SimOptions,
-)
-from agvtwin.sim.traffic import break_cycles, parking_zones, passable_round, traffic_flow
 
+PLAN_PERIOD = 1.0
+"""Plan steps at most this often, in the time an AGV takes to cross a zone at full speed."""
+PLAN_DEPTH = 3
+"""Steps per EPIBT operation: 125 moves-and-waits strings in the 4-neighbour model (depth 4
+would be 625, five times the planning time for little gain)."""
+STALL_STEPS = 8
+"""Plan steps without getting nearer its station after which an AGV gets an escape (plan
+steps are slower than LoRR steps: each waits for the fleet to drive one zone)."""
+ESCAPES = 4
+"""Escapes that may run at once in different parts of the floor (LoRR runs one)."""
 FLOW_STEPS = 10
 """Steps further an idle AGV rather drives to park out of the busiest way (the zones the
 missions' shortest ways cross most). Only idle AGVs: one waiting its turn waits on its way
 (also sent off the busy ways, 20 AGVs on the AWS warehouse at 2.5x missions moved 100
 missions an hour instead of 132)."""
-
 DISPATCH_SLACK = 4
 """Zones further than the nearest free AGV that another may stand and still take a mission,
 when it has been idle longer: with idle AGVs parked off the busy ways, the nearest was always
 one of those just done, and one parked further off never got work again."""
+PLANNERS = ("epibt", "paper")
+"""Planners the second layer can drive (both plan on the 4-neighbour model: turns are part of
+the first layer's maneuvers, not steps of their own)."""
 
-STAGING_DETOUR = 3
-"""Steps further from a dead end's mouth an AGV first in line rather waits, to wait off a
-passage (where it would stand in the way of the one coming out)."""
+
+@dataclass(frozen=True)
+class ControlOptions:
+    """How the second layer plans.
+
+    Attributes:
+        planner: one of :data:`PLANNERS`.
+        seed: seed of the planner.
+        dwell: seconds an AGV stays at a station to load or unload.
+        max_ahead: zones the planned positions may run ahead of an AGV.
+        start: the clock at the start (a run that goes on from an earlier one).
+    """
+
+    planner: str = "epibt"
+    seed: int = 0
+    dwell: float = 10.0
+    max_ahead: int = 6
+    start: float = 0.0
 
 
-class SecondLayer(EngineState):
-    """Missions, plans and zone queues of the engine's fleet (a mixin over its state)."""
+class Control:
+    """The second control layer of one fleet on one floor.
 
-    def _start_second_layer(self, setup: Setup, options: SimOptions) -> NDArray[np.int32]:
-        """Set up the second layer's state for ``setup``'s fleet and missions (after
-        :attr:`lattice`); returns the AGVs' start vertices.
+    Args:
+        graph: the floor's zone graph.
+        stations: zone ``(a, b)`` of each named station.
+        starts: zone ``(a, b)`` each AGV stands in at the start.
+        missions: the missions, in any order (released by their release times).
+        max_speed: the AGVs' top speed, m/s (plan steps come as often as they cross a zone).
+        options: how it plans.
+        metrics: where it counts missions, plan steps and closures (shared with the fleet).
 
-        Raises:
-            ParameterError: for stations or starts outside the free zones, two AGVs in one
-                zone, missions between unknown or unconnected stations.
-        """
-        n = len(setup.starts)
+    Raises:
+        ParameterError: for stations or starts outside the free zones, two AGVs in one zone,
+            missions between unknown or unconnected stations.
+    """
+
+    def __init__(
+        self,
+        graph: FloorGraph,
+        stations: dict[str, tuple[int, int]],
+        starts: list[tuple[int, int]],
+        missions: list[Mission],
+        max_speed: float,
+        options: ControlOptions = ControlOptions(),
+        metrics: Metrics | None = None,
+    ) -> None:
+        self.graph, self.options = graph, options
+        self.metrics = Metrics() if metrics is None else metrics
+        self.lattice: Lattice = lattice_of(graph)
+        self.size = graph.geometry.zone_size
+        self.cols = graph.shape[1]
+        self.period = PLAN_PERIOD * self.size / max_speed
+        n = len(starts)
         self.n = n
-        self.stations = {
-            name: self._vertex(z, f"station {name}") for name, z in setup.stations.items()
-        }
-        starts = np.array(
-            [self._vertex(z, f"AGV {i} start") for i, z in enumerate(setup.starts)], dtype=np.int32
+        self.stations = {name: self._vertex(z, f"station {name}") for name, z in stations.items()}
+        self.starts = np.array(
+            [self._vertex(z, f"AGV {i} start") for i, z in enumerate(starts)], dtype=np.int32
         )
-        if len(set(starts.tolist())) < n:
+        if len(set(self.starts.tolist())) < n:
             raise ParameterError("two AGVs start in the same zone: give every AGV its own zone")
-        for m in setup.missions:
+        for m in missions:
             for name in (m.origin, m.destination):
                 if name not in self.stations:
                     raise ParameterError(f"mission {m.id} names an unknown station {name!r}")
         self.tables = DistanceTables(self.lattice)
-        for a, b in sorted({(m.origin, m.destination) for m in setup.missions}):
+        for a, b in sorted({(m.origin, m.destination) for m in missions}):
             if self.tables.row(self.stations[b])[self.stations[a]] >= UNREACHABLE:
                 raise ParameterError(
                     f"missions go from station {a!r} to {b!r}, which no way connects on this floor"
                 )
+        self.vehicles: Vehicles | None = None
         self.blocked = np.zeros(self.lattice.n_vertices, dtype=np.bool_)
         """Zones closed to AGVs (by the twin, from a new map, or by an operator)."""
         self.plan_lattice = self.lattice
         """What the second layer plans on: the floor without the edges into closed zones."""
         self.planner = self._make_planner()
-        self.front = starts.copy()
+        self.front = self.starts.copy()
+        """Where each AGV's plan stands: the zone its route ends in."""
         self.mission: list[Mission | None] = [None] * n
         self.working = np.zeros(n, dtype=np.bool_)  # holds a mission (at the planned level)
         self.phase = np.zeros(n, dtype=np.int64)  # 0: to the origin, 1: to the destination
@@ -112,15 +166,15 @@ class SecondLayer(EngineState):
         self.in_the_open[list(self.stations.values())] = False
         self.waits_for = np.full(n, -1, dtype=np.int32)  # the dead end a NEXT AGV waits for
         trips: dict[tuple[int, int], int] = {}
-        for m in setup.missions:
+        for m in missions:
             key = (self.stations[m.origin], self.stations[m.destination])
             trips[key] = trips.get(key, 0) + 1
         flow = traffic_flow(self.lattice.nbr, {b: self.tables.row(b) for _, b in trips}, trips)
         self.in_the_way = np.rint(FLOW_STEPS * flow / max(flow.max(), 1.0)).astype(np.int64)
         # steps a parking zone counts as further away for the traffic that crosses it
         self.hold = np.full(n, -1, dtype=np.int64)  # where a held AGV waits its turn (-1: none)
-        self.future: deque[Mission] = deque(sorted(setup.missions, key=lambda m: m.release))
-        self.by_id = {m.id: m for m in setup.missions}
+        self.future: deque[Mission] = deque(sorted(missions, key=lambda m: m.release))
+        self.by_id = {m.id: m for m in missions}
         self.next_plan = options.start
         self.errand = np.full(n, -1, dtype=np.int64)  # the charger each AGV is sent to, -1
         self.errand_name: list[str | None] = [None] * n
@@ -135,12 +189,55 @@ class SecondLayer(EngineState):
         get no missions, and the others are planned round them."""
         self.notices: list[Notice] = []
         self.route: list[deque[int | Dwell]] = [deque() for _ in range(n)]
-        self.pending = np.zeros(n, dtype=np.int64)  # zone entries on each route
+        """Each AGV's planned steps the vehicles' side has not taken yet."""
+        self.pending = np.zeros(n, dtype=np.int64)
+        """Zone entries planned for each AGV and not yet taken in (by the simulated first
+        layer) or driven (by a vehicle that reports): plans run at most ``max_ahead`` ahead."""
+        self.dirty = np.ones(n, dtype=np.bool_)
+        """AGVs whose route or grants changed: the vehicles' side looks at them again (and
+        clears the flags)."""
+        self.orders: dict[int, list[object]] = {}
+        """What the last plan step appended to each AGV's route, as an order says it."""
+        self.aim = np.full(n, -1, dtype=np.int64)  # each AGV's planned target ...
+        self.best = np.zeros(n, dtype=np.int64)  # ... the nearest its plan got to it ...
+        self.nearer_at = np.full(n, options.start)  # ... and when
+        self._ways: dict[int, tuple[tuple[object, ...], list[int]]] = {}
         self.t = options.start
         self.reservations = Reservations(self.lattice.n_vertices, lambda: self.t)
-        for i, v in enumerate(starts.tolist()):
+        for i, v in enumerate(self.starts.tolist()):
             self.reservations.seed(i, v)
-        return starts
+
+    def attach(self, vehicles: Vehicles) -> None:
+        """Connect the layer below (before the first :meth:`step`)."""
+        self.vehicles = vehicles
+
+    @property
+    def _below(self) -> Vehicles:
+        assert self.vehicles is not None, "Control.attach the vehicles before running"
+        return self.vehicles
+
+    # geometry ----------------------------------------------------------------------------------
+
+    def _vertex(self, zone: tuple[int, int], what: str) -> int:
+        a, b = zone
+        rows, cols = self.graph.shape
+        if not (0 <= a < rows and 0 <= b < cols) or self.lattice.vertex_of_zone[a * cols + b] < 0:
+            raise ParameterError(f"{what} is in zone {tuple(zone)}, which is not a free zone")
+        return int(self.lattice.vertex_of_zone[a * cols + b])
+
+    def zone_of(self, v: int) -> list[int]:
+        """Zone ``[row, column]`` of vertex v (as messages name it)."""
+        a, b = divmod(int(self.lattice.zone_of_vertex[v]), self.cols)
+        return [a, b]
+
+    # the clock ---------------------------------------------------------------------------------
+
+    def step(self, t: float) -> None:
+        """Release and give out missions, and plan a step when one is due, at time ``t``."""
+        self.t = t
+        self._dispatch()
+        if self._plan_due():
+            self._plan()
 
     def _make_planner(self) -> EpibtPlanner | PaperPlanner:
         """A planner on :attr:`plan_lattice` (made anew when zones close or open)."""
@@ -168,13 +265,11 @@ class SecondLayer(EngineState):
         heading_somewhere |= (self.errand >= 0) & ~self.errand_planned
         return bool((heading_somewhere & (self.pending <= 1)).any())
 
+    # targets -----------------------------------------------------------------------------------
+
     def _parking(self) -> None:
-        """Send each idle AGV to the nearest free parking zone: in the open, not a station,
-        and with no other AGV parked beside it, so that traffic can pass between parked AGVs
-        (an AGV left where it finished blocks the station, or seals an aisle); zones on the
-        missions' busy ways count as :data:`FLOW_STEPS` further. When every such zone is
-        taken, zones beside parked AGVs are used too."""
-        nbr = self.plan_lattice.nbr
+        """Send each idle AGV to a free parking zone (:func:`~agvtwin.control.places.
+        parking_spot`): an AGV left where it finished blocks the station, or seals an aisle."""
         for i in range(self.n):
             if self.absent[i]:
                 continue
@@ -185,26 +280,13 @@ class SecondLayer(EngineState):
                 continue
             if self.park[i] >= 0:
                 continue
-            free = self.can_park & ~self.blocked
-            taken = np.array(sorted(self.claimed), dtype=np.int64)
-            free[taken] = False
-            spaced = free.copy()
-            if taken.size:
-                beside = nbr[taken].ravel()
-                spaced[beside[beside >= 0]] = False
-            choice = spaced if spaced.any() else free
-            if not choice.any():
-                continue
-            here = int(self.front[i])
-            dist = bfs_distances(nbr, here).astype(np.int64) + self.in_the_way
-            dist = np.where(choice, dist, UNREACHABLE)
-            spot = int(np.argmin(dist))
-            if dist[spot] >= UNREACHABLE:
-                continue
-            self.park[i] = spot
-            self.claimed.add(spot)
+            spot = parking_spot(self.plan_lattice.nbr, self.can_park & ~self.blocked,
+                                self.claimed, int(self.front[i]), self.in_the_way)  # fmt: skip
+            if spot >= 0:
+                self.park[i] = spot
+                self.claimed.add(spot)
 
-    def _targets(self) -> Goals:
+    def targets(self) -> Goals:
         """What each AGV heads for now: its target, or where it waits its turn for it."""
         return self._held(self._wanted())
 
@@ -232,6 +314,8 @@ class SecondLayer(EngineState):
             else:
                 target[i] = destination
         return Goals(target, after, rest)
+
+    # a plan step -------------------------------------------------------------------------------
 
     def _plan(self) -> None:
         t0 = time.perf_counter()
@@ -276,12 +360,15 @@ class SecondLayer(EngineState):
         self.aim = wanted.target.astype(np.int64)
         self.best = np.where(nearer, to_go, self.best)
         self.nearer_at = np.where(nearer, self.t, self.nearer_at)
-        if self.link.crosses("order"):
-            for i, nodes in orders.items():
-                self.link.send("order", {"agv": i, "nodes": nodes})
+        self.orders = orders
         self.metrics.plan_steps += 1
         self.metrics.plan_seconds += time.perf_counter() - t0
-        self.next_plan = self.t + PLAN_PERIOD * self.size / self.params.max_speed
+        self.next_plan = self.t + self.period
+
+    def take_orders(self) -> dict[int, list[object]]:
+        """What plan steps appended to the routes since the last call, by AGV."""
+        out, self.orders = self.orders, {}
+        return out
 
     @property
     def _admitting(self) -> bool:
@@ -320,9 +407,6 @@ class SecondLayer(EngineState):
         self.admitted = turn == GO
 
     def _staging_place(self, i: int, mouth: int) -> int:
-        """Where AGV i waits first in line for the dead end at ``mouth``: the free zone
-        nearest the mouth, beside the way in but not on it (nor on a station or another dead
-        end's mouth), so that it goes in as soon as the one inside is out."""
         to_mouth = self._to_mouth.get(mouth)
         if to_mouth is None:
             to_mouth = bfs_distances(self.plan_lattice.nbr, mouth).astype(np.int64)
@@ -331,40 +415,15 @@ class SecondLayer(EngineState):
         free[self.ends.mouth] = False
         free[list(self.stations.values())] = False
         free[np.array(sorted(self.claimed), dtype=np.int64)] = False
-        here = bfs_distances(self.plan_lattice.nbr, int(self.front[i])).astype(np.int64)
-        steps = to_mouth + np.where(self.aside, 0, STAGING_DETOUR)  # off the passages first
-        ok = free & (to_mouth < UNREACHABLE) & (here < UNREACHABLE)
-        if not ok.any():
-            return self._holding_place(i, mouth)
-        order = np.lexsort((here, np.where(ok, steps, UNREACHABLE)))  # nearest the mouth first
-        return int(order[0])
+        spot = staging_place(self.plan_lattice.nbr, free, self.aside, to_mouth, int(self.front[i]))
+        return spot if spot >= 0 else self._holding_place(i, mouth)
 
     def _holding_place(self, i: int, target: int) -> int:
-        """Where AGV i waits its turn for ``target``: the free parking zone that lengthens its
-        way there least, with no other AGV parked or waiting beside it where one is left (its
-        own zone when it stands on one). When every parking zone is taken, any free zone
-        outside dead ends and off their mouths; where it is only when there is none."""
-        here = int(self.front[i])
-        taken = np.array(sorted(self.claimed), dtype=np.int64)
-        free = self.can_park & ~self.blocked
-        free[taken] = False
-        spaced = free.copy()
-        if taken.size:
-            beside = self.plan_lattice.nbr[taken].ravel()
-            spaced[beside[beside >= 0]] = False
-        detour = bfs_distances(self.plan_lattice.nbr, here).astype(np.int64)
-        detour += self.tables.row(target)
-        anywhere = self.in_the_open & ~self.blocked
-        anywhere[taken] = False
-        anywhere[self.front[np.arange(self.n) != i]] = False
-        for choice in (spaced, free, anywhere):
-            if choice[here]:
-                return here
-            cost = np.where(choice, detour, UNREACHABLE)
-            spot = int(np.argmin(cost))
-            if cost[spot] < UNREACHABLE:
-                return spot
-        return here
+        others = self.front[np.arange(self.n) != i]
+        to_target = self.tables.row(target).astype(np.int64)
+        return holding_place(self.plan_lattice.nbr, self.can_park & ~self.blocked,
+                             self.in_the_open & ~self.blocked, self.claimed, others,
+                             int(self.front[i]), to_target)  # fmt: skip
 
     def _enter(self, i: int, u: int, orders: dict[int, list[object]]) -> None:
         """Put zone ``u`` next on AGV i's route, queued behind those planned into it before."""
@@ -372,7 +431,7 @@ class SecondLayer(EngineState):
         self.pending[i] += 1
         self.reservations.plan(i, u)
         self.dirty[i] = True
-        orders.setdefault(i, []).append(self._zone_of(u))
+        orders.setdefault(i, []).append(self.zone_of(u))
 
     def _commit_plan(
         self,
@@ -448,6 +507,42 @@ class SecondLayer(EngineState):
             free = free[free != best]
         self.waiting.extendleft(reversed(unserved))  # in release order, first in line
 
+    # what the vehicles report ------------------------------------------------------------------
+
+    def left(self, i: int, v: int) -> None:
+        """AGV i, heading zone v's queue, has left it with its whole footprint: the next AGV's
+        turn."""
+        nxt = self.reservations.release(i, v)
+        if nxt >= 0:
+            self.dirty[nxt] = True
+
+    def unqueue(self, i: int, v: int, first: bool = False) -> None:
+        """Take AGV i's last (or ``first``) place in zone v's queue (a plan taken back, or a
+        zone left that it held a later place in)."""
+        head = self.reservations.withdraw(i, v, first)
+        if head >= 0:
+            self.dirty[head] = True
+
+    def charging_began(self, i: int) -> None:
+        """AGV i stands on its charger and charges."""
+        self.charging[i] = True
+        self.notices.append(Notice(self.t, i, "charging", self.errand_name[i]))
+
+    def charged(self, i: int) -> None:
+        """AGV i's charge is over: its errand is done."""
+        self.charging[i] = False
+        self.errand[i] = -1
+        self.errand_planned[i] = False
+        self.errand_name[i] = None
+        self.notices.append(Notice(self.t, i, "charged"))
+
+    def delivered(self, i: int, mission: int) -> None:
+        """AGV i dropped a mission's load at its destination (now, or under an earlier
+        master)."""
+        self.notices.append(Notice(self.t, i, "delivered", mission))
+
+    # missions, errands and holds ---------------------------------------------------------------
+
     def send_to_charger(self, i: int, station: str, until_wh: float, seconds: float) -> None:
         """Send AGV i (without a mission) to charge at ``station`` until ``until_wh`` or for
         at most ``seconds``; the second layer plans its way there.
@@ -488,6 +583,42 @@ class SecondLayer(EngineState):
         self.future.appendleft(m)  # released now: before every mission still to come
         return m
 
+    def take_out(self, mission: int) -> bool:
+        """Take a mission out of the line (released or not) before it is given; False when
+        it is not in the line (given already, or unknown)."""
+        for line in (self.waiting, self.future):
+            for m in line:
+                if m.id == mission:
+                    line.remove(m)
+                    return True
+        return False
+
+    def give_back(self, i: int) -> None:
+        """AGV i is out of reach: a mission it has not picked up (nor been planned to) goes
+        back to the line, first."""
+        m = self.mission[i]
+        if m is not None and self.phase[i] == 0:
+            self.mission[i] = None
+            self.working[i] = False
+            self.waiting.appendleft(m)
+            self.notices.append(Notice(self.t, i, "withdrawn", m.id))
+
+    def give_again(self, i: int, mission: int) -> None:
+        """A mission AGV i had under an earlier master and never picked up: taken from it,
+        first in line again."""
+        self.waiting.appendleft(self.by_id[mission])
+        self.notices.append(Notice(self.t, i, "withdrawn", mission))
+
+    def carry_on(self, i: int, mission: int) -> None:
+        """AGV i carries a mission's load (picked up under an earlier master): it goes on to
+        the destination and drops it there."""
+        self.mission[i] = self.by_id[mission]
+        self.working[i] = True
+        self.phase[i] = 1
+        self.nearer_at[i] = self.t
+        self.dirty[i] = True
+        self.notices.append(Notice(self.t, i, "assigned", mission))
+
     def hold_back(self, i: int, held: bool) -> None:
         """Give AGV i no new missions (``held``), or let it have them again."""
         self.reserved[i] = held
@@ -500,21 +631,137 @@ class SecondLayer(EngineState):
         else:
             self.unfit.pop(i, None)
 
+    def unstick(self, i: int) -> None:
+        """Have the next plan step start an escape (a complete plan, LaCAM, in a region) for
+        AGV i, as if it had been stuck for long (EPIBT only; the paper's planner has none)."""
+        if isinstance(self.planner, EpibtPlanner):
+            self.planner.still[i] = max(int(self.planner.still[i]), self.planner.STALL)
+
+    # closed zones --------------------------------------------------------------------------------
+
+    def close_zones(self, closed: NDArray[np.bool_]) -> list[int]:
+        """Close exactly the zone vertices ``closed`` to AGVs (and open the others).
+
+        The second layer plans round closed zones from now on (an AGV that stands in one
+        stays until it opens). Each AGV whose plan crosses a newly closed zone is cut before
+        it (:meth:`Vehicles.cut`: how far it can still stop is the vehicles' side's to say),
+        and those planned behind a cut one are cut too. Returns the AGVs replanned.
+        """
+        closed = np.asarray(closed, dtype=np.bool_)
+        if np.array_equal(closed, self.blocked):
+            return []
+        newly = closed & ~self.blocked
+        self.blocked = closed.copy()
+        # as in eq. (1), a closed zone's row and column of H are zero: no way in or out (an
+        # AGV standing in one waits until it opens; distances stay symmetric)
+        nbr = self.lattice.nbr.copy()
+        nbr[(nbr >= 0) & closed[np.maximum(nbr, 0)]] = -1
+        nbr[closed] = -1
+        self.plan_lattice = Lattice(self.lattice.vertex_of_zone, self.lattice.zone_of_vertex, nbr)
+        self.tables = DistanceTables(self.plan_lattice)
+        self.planner = self._make_planner()
+        self.metrics.map_changes += 1
+        for spots in (self.park, self.hold):  # parking and holding places closed: new ones
+            for i in np.flatnonzero(spots >= 0).tolist():
+                if closed[spots[i]]:
+                    self.claimed.discard(int(spots[i]))
+                    spots[i] = -1
+        self._to_mouth.clear()  # distances on the floor as it was
+        hit = [i for i in range(self.n) if self.cut(i, newly)]
+        hit = list(dict.fromkeys(hit + self.cascade(hit)))
+        self.metrics.replans += len(hit)
+        for i in hit:
+            self.notices.append(Notice(self.t, i, "replanned"))
+        self.dirty[:] = True
+        return hit
+
+    def cut(self, i: int, closed: NDArray[np.bool_]) -> bool:
+        """Cut AGV i's plan before the first zone of ``closed`` on it; False when none is."""
+        end = self._below.cut(i, closed)
+        if end is None:
+            return False
+        self.front[i] = end
+        return True
+
+    def cascade(self, cut: list[int]) -> list[int]:
+        """AGVs planned into the zone where a cut AGV now stays, after it: cut them before it
+        too (or they would wait for it for ever, and two AGVs would be planned into one zone),
+        and so on for them. Returns the AGVs cut this way."""
+        more: list[int] = []
+        todo = list(cut)
+        while todo:
+            i = todo.pop()
+            stay = int(self.front[i])
+            only = np.zeros(self.lattice.n_vertices, dtype=np.bool_)
+            only[stay] = True
+            for j in self.reservations.after(i, stay):
+                if self.cut(j, only):
+                    more.append(j)
+                    todo.append(j)
+        return more
+
+    def drop_route(self, i: int, k: int) -> None:
+        """Drop AGV i's route entries from the k-th on, undoing their station visits and
+        giving up their places in the zone queues."""
+        route = self.route[i]
+        while len(route) > k:
+            entry = route.pop()
+            if isinstance(entry, Dwell):
+                self.undo_visit(i, entry)
+            else:
+                self.unqueue(i, entry)
+                self.pending[i] -= 1
+
+    def forget_route(self, i: int) -> None:
+        """Drop AGV i's whole route, undoing its station visits but keeping its places in the
+        zone queues (an AGV braking hard may reach into them: it gives them up when back)."""
+        route = self.route[i]
+        while route:
+            entry = route.pop()
+            if isinstance(entry, Dwell):
+                self.undo_visit(i, entry)
+            else:
+                self.pending[i] -= 1
+
+    def undo_visit(self, i: int, d: Dwell) -> None:
+        """A station visit planned for AGV i is taken back: planned again later."""
+        if d.charge:
+            self.errand_planned[i] = False
+        elif d.delivery:  # the delivery is to be planned again
+            newer = self.mission[i]
+            if newer is not None and newer.id != d.mission:  # given meanwhile: back in line
+                self.waiting.appendleft(newer)
+                self.notices.append(Notice(self.t, i, "withdrawn", newer.id))
+            self.mission[i] = self.by_id[d.mission]
+            self.working[i] = True
+            self.phase[i] = 1
+            self.notices.append(Notice(self.t, i, "assigned", d.mission))
+        else:
+            self.phase[i] = 0
+
+    # what the twin shows ---------------------------------------------------------------------
+
     def ways(self) -> list[list[int]]:
-        """Every AGV's way as the twin shows it: the zones it is in and holds, its planned
-        route, then the shortest way on from there to its current target (vertex ids)."""
-        targets = self._targets().target
-        return [self._way(i, int(targets[i])) for i in range(self.n)]
+        """Every AGV's way as the twin shows it: the zones it is in and has taken from its
+        plan, its route, then the shortest way on from there to its current target (vertex
+        ids)."""
+        targets = self.targets().target
+        below = self._below
+        out = []
+        for i in range(self.n):
+            way = below.taken(i)
+            for e in self.route[i]:
+                if isinstance(e, int) and e != way[-1]:
+                    way.append(e)
+            key = (tuple(way), int(targets[i]), id(self.tables))
+            cached = self._ways.get(i)
+            if cached is None or cached[0] != key:  # worked out again only when it changed
+                cached = (key, self.way_on(way, int(targets[i])))
+                self._ways[i] = cached
+            out.append(list(cached[1]))
+        return out
 
-    def _way(self, i: int, target: int) -> list[int]:
-        way = [int(self.zone[i])]
-        if self.exit[i] >= 0 and self.cut_at[i] < 0:
-            way.append(int(self.exit[i]))
-        way += [e for _, _, e in self.todo[i] if e >= 0]
-        way += [e for e in self.route[i] if isinstance(e, int)]
-        return self._way_on(way, target)
-
-    def _way_on(self, way: list[int], target: int) -> list[int]:
+    def way_on(self, way: list[int], target: int) -> list[int]:
         """``way`` continued by the shortest way on from its last zone to ``target``."""
         row = self.tables.row(target)
         v, nbr = way[-1], self.plan_lattice.nbr
@@ -527,14 +774,9 @@ class SecondLayer(EngineState):
         """How many zones of AGV i's ``way`` (from :meth:`ways`) ahead it holds: it may drive
         into them now."""
         count = 0
+        below = self._below
         for v in way[1:]:
-            if not self._holds(i, v):
+            if not below.holds(i, v):
                 break
             count += 1
         return count
-
-    def unstick(self, i: int) -> None:
-        """Have the next plan step start an escape (a complete plan, LaCAM, in a region) for
-        AGV i, as if it had been stuck for long (EPIBT only; the paper's planner has none)."""
-        if isinstance(self.planner, EpibtPlanner):
-            self.planner.still[i] = max(int(self.planner.still[i]), self.planner.STALL)

@@ -2,7 +2,7 @@
 
 import pytest
 
-from agvtwin.sim.reservations import Reservations
+from agvtwin.control.reservations import Reservations
 
 
 def test_agvs_hold_a_zone_in_the_order_they_were_planned_into_it() -> None:
