@@ -71,10 +71,13 @@ class App:
         self.twin.run(self.options.duration, progress)
 
 
-def master_control(setup: Setup, options: SimOptions) -> MasterControl:
-    """The second layer for a fleet of real vehicles, on a scenario's setup."""
+def master_control(setup: Setup, options: SimOptions, background: bool = True) -> MasterControl:
+    """The second layer for a fleet of real vehicles, on a scenario's setup; it plans in a
+    worker thread (``background``) while states come in, unless a test drives it step by step
+    on a clock of its own."""
+    control = replace(options.control, background=background)
     return MasterControl(setup.graph, setup.stations, setup.starts, setup.missions,
-                         setup.params, options.control)  # fmt: skip
+                         setup.params, control)  # fmt: skip
 
 
 def build(
@@ -187,7 +190,12 @@ def build_fleet(
                          duration=options.duration, battery_wh=setup.params.battery_wh,
                          reserve=t.charging.reserve, fleet=str(broker),
                          master_runs=sorted(runs))  # fmt: skip
-    return App(scenario, floor, setup, None, fleet, twin, options, client.start, client.stop)
+
+    def closed() -> None:
+        client.stop()
+        master.close()
+
+    return App(scenario, floor, setup, None, fleet, twin, options, client.start, closed)
 
 
 def _chargers(scenario: Scenario, setup: Setup) -> dict[str, tuple[int, int]]:

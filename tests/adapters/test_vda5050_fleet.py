@@ -129,9 +129,9 @@ def _floor(
             v.zone_types = ZONE_TYPES
     stations = {s.name: dict(parameters or {}) for s in spec.stations if s.kind != "charger"}
     pairs = [(v.manufacturer, v.serial) for v in vehicles] if names else None
-    floor.fleet = Vda5050Fleet(master_control(setup, options), keys, spec.name, floor,
-                               clock=lambda: floor.t, stations=stations,
-                               vehicles=pairs)  # fmt: skip
+    master = master_control(setup, options, background=False)  # step by step on floor.t
+    floor.fleet = Vda5050Fleet(master, keys, spec.name, floor, clock=lambda: floor.t,
+                               stations=stations, vehicles=pairs)  # fmt: skip
     for v in vehicles if factsheets else []:
         floor.say(v, "factsheet")
     return floor

@@ -148,7 +148,7 @@ def _master_again(floor: Floor, events: list[object], runs: list[str]) -> Vda505
     starts = [snap.agvs[n].zone for n in names]
     kept = [m for m in setup.missions if m.id not in tk.delivered | tk.given()]
     control = master_control(replace(setup, starts=starts, missions=kept),
-                             replace(options, start=snap.t))  # fmt: skip
+                             replace(options, start=snap.t), background=False)  # fmt: skip
     stations = {s.name: {} for s in spec.stations if s.kind != "charger"}
     fleet = Vda5050Fleet(control, names, spec.name, floor, clock=lambda: floor.t,
                          stations=stations)  # fmt: skip

@@ -41,7 +41,7 @@ def generated_floor(size: int = SIZE) -> FloorGraph:
     return build_graph(free, ZoneGeometry(size, size, 1.0, Pose()))
 
 
-def _stations(graph: FloorGraph, count: int, seed: int) -> dict[str, tuple[int, int]]:
+def block_stations(graph: FloorGraph, count: int, seed: int) -> dict[str, tuple[int, int]]:
     """Stations on free zones beside storage blocks (where AGVs load), spread by the seed."""
     free = graph.free
     beside = np.zeros_like(free)
@@ -56,7 +56,7 @@ def setup_for(agvs: int, duration: float, seed: int = 0) -> Setup:
     """The benchmark's setup: the generated floor, stations, AGVs spread over it, and a
     mission matrix that keeps every AGV busy (``MISSIONS_PER_AGV_HOUR`` each)."""
     graph = generated_floor()
-    stations = _stations(graph, max(10, agvs // AGVS_PER_STATION), seed)
+    stations = block_stations(graph, max(10, agvs // AGVS_PER_STATION), seed)
     names = sorted(stations)
     rate = MISSIONS_PER_AGV_HOUR * agvs / (len(names) * (len(names) - 1))
     matrix = {a: {b: rate for b in names if b != a} for a in names}

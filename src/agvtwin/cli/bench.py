@@ -194,6 +194,100 @@ def mapf_bench(
         console.print(f"written {out}")
 
 
+@app.command("cli")
+def cli_bench(
+    suite: Annotated[
+        str, typer.Option(help="MAPF suite for agvtwin plan: default (89), quick (6), smoke (1).")
+    ] = "default",
+    time_limit: Annotated[float, typer.Option(help="agvtwin plan --time-limit.")] = 10.0,
+    planner: Annotated[str, typer.Option(help="agvtwin plan --planner.")] = "lacam",
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            help="Also write the figures: .json (with the machine) or .csv.", show_default=False
+        ),
+    ] = None,
+) -> None:
+    """The command as a user runs it, process start included: agvtwin --help (best of 5),
+    agvtwin floor on a 64-megapixel map against reading its bytes, and agvtwin plan on every
+    instance of a MAPF suite against its time limit (goals: under 0.5 s, within 3x, within
+    the limit + 0.2 s)."""
+    import tempfile
+
+    from agvtwin.bench import startup
+
+    if suite not in mapf.SUITES:
+        raise ParameterError(f"unknown suite {suite!r}; choose one of {', '.join(mapf.SUITES)}")
+    if planner not in PLANNERS:
+        raise ParameterError(f"unknown planner {planner!r}; choose from {', '.join(PLANNERS)}")
+    if not time_limit > 0:
+        raise ParameterError(f"--time-limit must be > 0 seconds, got {time_limit}")
+    shared = shared_dir()
+    console = make_console()
+    console.print(f"machine: {describe_machine()}")
+    rows: list[dict[str, object]] = []  # what, seconds, goal, met, note
+
+    def row(what: str, seconds: float, goal: str, met: bool, note: str = "") -> None:
+        rows.append({"what": what, "seconds": round(seconds, 3), "goal": goal, "met": met,
+                     "note": note})  # fmt: skip
+
+    for args in (("--help",), ("floor", "--help")):
+        seconds = startup.best_of(5, startup.agvtwin(*args))
+        row(f"agvtwin {' '.join(args)}", seconds, "< 0.5 s (best of 5)", seconds < 0.5)
+        console.print(f"agvtwin {' '.join(args)}: {seconds:.3f} s (best of 5)")
+    with tempfile.TemporaryDirectory(prefix="agvtwin-bench-") as tmp:
+        f = startup.floor_figures(Path(tmp))
+    row(
+        f"agvtwin floor ({f.pixels} px)",
+        f.floor_s,
+        "<= 3x reading its bytes",
+        f.ratio <= 3.0,
+        f"reading its bytes {f.read_bytes_s:.3f} s: {f.ratio:.2f}x",
+    )
+    console.print(f"agvtwin floor on {f.pixels} px: {f.floor_s:.3f} s, reading its bytes "
+                  f"{f.read_bytes_s:.3f} s: {f.ratio:.2f}x")  # fmt: skip
+    cases = mapf.SUITES[suite]()
+    with Progress(
+        *Progress.get_default_columns(), TextColumn("{task.fields[now]}"), console=console
+    ) as progress:
+        task = progress.add_task("agvtwin plan", total=len(cases), now="")
+
+        def done(run: startup.PlanFigures) -> None:
+            progress.update(task, advance=1,
+                            now=f"{run.scen_name} N={run.agents}: {run.wall_s:.2f} s")  # fmt: skip
+
+        runs = startup.plan_figures(shared, cases, time_limit, planner, done)
+    worst = max(runs, key=lambda r: r.wall_s)
+    over = [r for r in runs if not r.within]
+    limit = f"<= {time_limit + startup.SLACK:g} s"
+    row(
+        f"agvtwin plan --time-limit {time_limit:g}, slowest of {len(runs)} ({suite})",
+        worst.wall_s,
+        limit,
+        not over,
+        f"{worst.scen_name} N={worst.agents}; {len(over)} over",
+    )
+    table = Table(title="agvtwin bench cli (whole processes)")
+    for col in ("what", "seconds", "goal", "met"):
+        table.add_column(col, justify="left" if col == "what" else "right")
+    for shown in rows:
+        table.add_row(
+            str(shown["what"]),
+            f"{shown['seconds']}",
+            str(shown["goal"]),
+            "yes" if shown["met"] else "no",
+        )
+    console.print(table)
+    if over:
+        console.print("over the limit: " + ", ".join(
+            f"{r.scen_name} N={r.agents} {r.wall_s:.2f} s" for r in over))  # fmt: skip
+    if out is not None:
+        for r in runs:
+            row(f"agvtwin plan {r.scen_name} N={r.agents}", r.wall_s, limit, r.within)
+        write_rows(out, rows, dict(machine_info()))
+        console.print(f"written {out}")
+
+
 @app.command("lorr")
 def lorr_bench(
     large: Annotated[
@@ -373,7 +467,22 @@ def gui_bench(
 @app.command("vda5050")
 def vda5050_bench(
     agvs: Annotated[int, typer.Option(help="Simulated AGVs (agvtwin agv-sim).")] = 200,
-    seconds: Annotated[float, typer.Option(help="Seconds to measure.")] = 20.0,
+    seconds: Annotated[float, typer.Option(help="Seconds to measure (a soak: 1800).")] = 20.0,
+    processes: Annotated[
+        int | None,
+        typer.Option(
+            help="agv-sim processes the AGVs are spread over (default: one per 250).",
+            show_default=False,
+        ),
+    ] = None,
+    scenario: Annotated[
+        str | None,
+        typer.Option(
+            help="The floor (scenario name or file; default: the example factory up to 200 "
+            "AGVs, a generated warehouse large enough for more).",
+            show_default=False,
+        ),
+    ] = None,
     out: Annotated[
         Path | None,
         typer.Option(
@@ -382,26 +491,42 @@ def vda5050_bench(
     ] = None,
 ) -> None:
     """States per second the live twin (serve --vda5050's master) takes in over a local
-    Mosquitto from AGVs driving its orders, and the delay from each AGV's state to the twin
-    (goal: 200 AGVs, p99 under 50 ms)."""
+    Mosquitto from AGVs driving its orders, the delay from each AGV's state to the twin, the
+    states lost and the master's memory (goals: 200 AGVs, p99 under 50 ms; 1,000 AGVs in a
+    30-minute soak, p99 under 100 ms, nothing lost, memory flat)."""
     from agvtwin.bench import vda5050 as bench_vda
 
-    if agvs < 1 or not seconds > 0:
-        raise ParameterError("--agvs must be at least 1 and --seconds > 0")
+    if agvs < 1 or not seconds > 0 or (processes is not None and processes < 1):
+        raise ParameterError("--agvs and --processes must be at least 1 and --seconds > 0")
     console = make_console()
     console.print(f"machine: {describe_machine()}")
     console.print(f"{agvs} AGVs over a local Mosquitto: bringing them up, then {seconds:g} s ...")
-    row = bench_vda.measure(agvs, seconds)
+    last = [0.0]
+
+    def report(done: float, sample: dict[str, object]) -> None:
+        if done - last[0] >= 60.0 or done >= seconds - 1e-6:  # a line a minute on a soak
+            last[0] = done
+            console.print(f"  {done:6.0f} s: {sample['states']} states, p99 of the last "
+                          f"{bench_vda.SAMPLE_EVERY:g} s {sample['delay_ms_p99']} ms, "
+                          f"memory {sample['rss_mib']} MiB")  # fmt: skip
+
+    row = bench_vda.measure(agvs, seconds, scenario=scenario, processes=processes,
+                            progress=report)  # fmt: skip
     table = Table(title="agvtwin bench vda5050 (state 1 Hz + visualization 10 Hz per AGV; "
-                        "goal: 200 AGVs, p99 < 50 ms)")  # fmt: skip
-    for col in ("AGVs", "states/s", "delay median ms", "delay p99 ms", "delay max ms",
-                "orders/s", "delivered", "AGVs in twin", "refused", "contradicting"):  # fmt: skip
-        table.add_column(col, justify="right")
-    table.add_row(*(str(row[k]) for k in ("agvs", "states_per_second", "delay_ms_median",
-                                          "delay_ms_p99", "delay_ms_max", "orders_per_second",
-                                          "delivered", "agvs_in_twin", "refused",
-                                          "contradicting")))  # fmt: skip
+                        "goals: 200 AGVs p99 < 50 ms, 1,000 AGVs p99 < 100 ms)")  # fmt: skip
+    columns = {"agvs": "AGVs", "processes": "agv-sim processes", "states_per_second": "states/s",
+               "states_lost": "states lost", "delay_ms_median": "delay median ms",
+               "delay_ms_p99": "delay p99 ms", "delay_ms_max": "delay max ms",
+               "orders_per_second": "orders/s", "delivered": "delivered",
+               "agvs_in_twin": "AGVs in twin", "refused": "refused",
+               "contradicting": "contradicting", "rss_mib_first": "memory first MiB",
+               "rss_mib_last": "memory last MiB"}  # fmt: skip
+    for title in columns.values():
+        table.add_column(title, justify="right")
+    table.add_row(*(str(row[k]) for k in columns))
     console.print(table)
+    if out is not None and out.suffix.lower() == ".csv":
+        row.pop("samples")  # one row of figures; JSON keeps the readings every 10 s too
     if out is not None:
         write_rows(out, [row], dict(machine_info()))
         console.print(f"written {out}")

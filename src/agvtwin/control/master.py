@@ -85,6 +85,10 @@ class MasterControl:
         """The zones the twin closed (absent AGVs' zones are closed on top of them)."""
         self._absence_changed = False
 
+    def close(self) -> None:
+        """Stop the runtime's planning worker."""
+        self.control.close()
+
     @property
     def t(self) -> float:
         """The second layer's clock."""

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +34,7 @@ from agvtwin.control.words import Dwell, Metrics, Mission, Notice, Vehicles
 from agvtwin.errors import ParameterError
 from agvtwin.floor.graph import FloorGraph
 from agvtwin.planning.admission import GO, NEXT, admit, has_room, load, stay_put
+from agvtwin.planning.escape import Escape
 from agvtwin.planning.lattice import UNREACHABLE, Lattice, bfs_distances, lattice_of
 from agvtwin.planning.lifelong import (
     MOVE_WAIT,
@@ -77,6 +79,11 @@ class ControlOptions:
         dwell: seconds an AGV stays at a station to load or unload.
         max_ahead: zones the planned positions may run ahead of an AGV.
         start: the clock at the start (a run that goes on from an earlier one).
+        background: plan in a worker thread, on a copy of the planned positions, while the
+            runtime goes on taking reports and granting zones (a real fleet runs in real
+            time); a step is applied at the next :meth:`Control.step` after it is done, and
+            dropped when the fleet's plan changed meanwhile. Off, a step is planned and
+            applied at once: a run is the same for the same seed (the simulation).
     """
 
     planner: str = "epibt"
@@ -84,6 +91,28 @@ class ControlOptions:
     dwell: float = 10.0
     max_ahead: int = 6
     start: float = 0.0
+    background: bool = False
+
+
+def _step_of(
+    planner: EpibtPlanner | PaperPlanner, front: NDArray[np.int32], goals: Goals
+) -> tuple[NDArray[np.int8], list[Escape]]:
+    """One plan step (in the worker, or at once): each AGV's move, and the rescue to put on
+    the routes whole, if one started (EPIBT)."""
+    actions = planner.step(front, np.zeros(front.size, dtype=np.int64), goals)
+    committed = list(planner.committed) if isinstance(planner, EpibtPlanner) else []
+    return actions, committed
+
+
+@dataclass
+class _Asked:
+    """A plan step handed to the worker: the planner and planned positions it started from."""
+
+    planner: EpibtPlanner | PaperPlanner
+    front: NDArray[np.int32]
+    absent: NDArray[np.bool_]
+    answer: Future[tuple[NDArray[np.int8], list[Escape]]]
+    t0: float
 
 
 class Control:
@@ -202,6 +231,11 @@ class Control:
         self.best = np.zeros(n, dtype=np.int64)  # ... the nearest its plan got to it ...
         self.nearer_at = np.full(n, options.start)  # ... and when
         self._ways: dict[int, tuple[tuple[object, ...], list[int]]] = {}
+        self._unstuck: set[int] = set()  # AGVs to unstick before the next plan step
+        self._worker: ThreadPoolExecutor | None = None
+        self._asked: _Asked | None = None  # the plan step the worker is at
+        self.dropped = 0
+        """Plan steps the worker finished too late: the fleet had moved on (dropped)."""
         self.t = options.start
         self.reservations = Reservations(self.lattice.n_vertices, lambda: self.t)
         for i, v in enumerate(self.starts.tolist()):
@@ -233,20 +267,47 @@ class Control:
     # the clock ---------------------------------------------------------------------------------
 
     def step(self, t: float) -> None:
-        """Release and give out missions, and plan a step when one is due, at time ``t``."""
+        """Release and give out missions, and plan a step when one is due, at time ``t``
+        (with :attr:`ControlOptions.background`: apply the plan step the worker finished, if
+        it did, and hand it the next one)."""
         self.t = t
         self._dispatch()
+        if self._asked is not None:
+            if not self._asked.answer.done():
+                return  # the worker is still at it: the fleet goes on with what it has
+            self._answered()
         if self._plan_due():
             self._plan()
 
+    @property
+    def planning(self) -> bool:
+        """Whether a plan step is with the worker (or done and not yet applied)."""
+        return self._asked is not None
+
+    def settle(self, timeout: float | None = None) -> None:
+        """Wait until the worker has done the plan step it is at (it is applied at the next
+        :meth:`step`)."""
+        if self._asked is not None:
+            self._asked.answer.result(timeout)
+
+    def close(self) -> None:
+        """Stop the planning worker (if one runs); a plan step it is at is dropped."""
+        if self._worker is not None:
+            self._worker.shutdown(wait=True, cancel_futures=True)
+            self._worker = None
+        self._asked = None
+
     def _make_planner(self) -> EpibtPlanner | PaperPlanner:
-        """A planner on :attr:`plan_lattice` (made anew when zones close or open)."""
+        """A planner on :attr:`plan_lattice` (made anew when zones close or open). One that
+        plans in the worker has distance tables of its own: the runtime reads its tables
+        meanwhile, and a pool row one thread fills may be one the other is reading."""
         options, n = self.options, self.n
+        tables = DistanceTables(self.plan_lattice) if options.background else self.tables
         if options.planner == "epibt":
             # no clock (think=inf, 3 sweeps): the same plans on any machine
             planner = EpibtPlanner(
                 self.plan_lattice, n, model="mapf", depth=PLAN_DEPTH, seed=options.seed,
-                tables=self.tables, think=math.inf, sweeps=3, acyclic=True, commit=True, lns=False,
+                tables=tables, think=math.inf, sweeps=3, acyclic=True, commit=True, lns=False,
             )  # fmt: skip
             planner.STALL = STALL_STEPS
             planner.ESCAPES = ESCAPES
@@ -254,9 +315,7 @@ class Control:
             # start: AGVs wait for their way to open instead of shuttling (unlike on LoRR)
             planner.RESTLESS = False
             return planner
-        return PaperPlanner(
-            self.plan_lattice, n, seed=options.seed, tables=self.tables, turning=False
-        )
+        return PaperPlanner(self.plan_lattice, n, seed=options.seed, tables=tables, turning=False)
 
     def _plan_due(self) -> bool:
         if self.t < self.next_plan:
@@ -318,14 +377,53 @@ class Control:
     # a plan step -------------------------------------------------------------------------------
 
     def _plan(self) -> None:
+        """A plan step: targets, then the planner's moves onto the routes (at once, or when
+        the worker has them: :meth:`_answered`)."""
         t0 = time.perf_counter()
         self._parking()
         wanted = self._wanted()
         if self._admitting:
             self._admit(wanted.target)
         goals = self._held(wanted)
-        heading = np.zeros(self.n, dtype=np.int64)
-        actions = self.planner.step(self.front, heading, goals)
+        for i in sorted(self._unstuck):
+            self._unstick_now(i)
+        self._unstuck.clear()
+        if self.options.background:
+            if self._worker is None:
+                self._worker = ThreadPoolExecutor(1, thread_name_prefix="agvtwin-plan")
+            front, planner = self.front.copy(), self.planner
+            answer = self._worker.submit(_step_of, planner, front, goals)
+            self._asked = _Asked(planner, front, self.absent.copy(), answer, t0)
+            self.next_plan = self.t + self.period
+            return
+        actions, committed = _step_of(self.planner, self.front, goals)
+        self._apply(actions, committed, wanted, t0)
+
+    def _answered(self) -> None:
+        """The worker's plan step is done: put it on the routes if it still fits the fleet
+        (no AGV's planned position moved meanwhile, the same floor, the same AGVs reachable),
+        else drop it (the next plan step starts from the fleet as it is)."""
+        asked, self._asked = self._asked, None
+        assert asked is not None
+        actions, committed = asked.answer.result()
+        fits = asked.planner is self.planner and np.array_equal(asked.front, self.front)
+        if not (fits and np.array_equal(asked.absent, self.absent)):
+            self.dropped += 1
+            return
+        # the targets as they are now: a mission given meanwhile is not arrived at where the
+        # AGV parked
+        self._apply(actions, committed, self._wanted(), asked.t0)
+
+    def _apply(
+        self,
+        actions: NDArray[np.int8],
+        committed: list[Escape],
+        wanted: Goals,
+        t0: float,
+    ) -> None:
+        """Put a plan step's moves on the routes (AGVs whose routes run ``max_ahead`` ahead,
+        and those that would move into a zone whose AGV stays or in a cycle, wait), and the
+        station visits of AGVs it brings to their targets."""
         nxt = self.front.copy()
         moving = actions != MOVE_WAIT
         nxt[moving] = self.lattice.nbr[self.front[moving], actions[moving]]
@@ -337,9 +435,8 @@ class Control:
         for i in np.flatnonzero(nxt != self.front).tolist():
             self._enter(i, int(nxt[i]), orders)
         self.front = nxt
-        if isinstance(self.planner, EpibtPlanner):
-            for rescue in self.planner.committed:
-                self._commit_plan(rescue.agents, rescue.configs, orders)
+        for rescue in committed:
+            self._commit_plan(rescue.agents, rescue.configs, orders)
         arrived = (self.errand >= 0) & ~self.errand_planned & (self.front == self.errand)
         for i in np.flatnonzero(arrived).tolist():
             self.route[i].append(Dwell(float(self.charge_for[i]), -1, False, charge=True))
@@ -363,7 +460,8 @@ class Control:
         self.orders = orders
         self.metrics.plan_steps += 1
         self.metrics.plan_seconds += time.perf_counter() - t0
-        self.next_plan = self.t + self.period
+        if not self.options.background:
+            self.next_plan = self.t + self.period
 
     def take_orders(self) -> dict[int, list[object]]:
         """What plan steps appended to the routes since the last call, by AGV."""
@@ -634,6 +732,9 @@ class Control:
     def unstick(self, i: int) -> None:
         """Have the next plan step start an escape (a complete plan, LaCAM, in a region) for
         AGV i, as if it had been stuck for long (EPIBT only; the paper's planner has none)."""
+        self._unstuck.add(i)  # the planner is the worker's until the step is asked for
+
+    def _unstick_now(self, i: int) -> None:
         if isinstance(self.planner, EpibtPlanner):
             self.planner.still[i] = max(int(self.planner.still[i]), self.planner.STALL)
 

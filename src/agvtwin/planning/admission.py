@@ -33,12 +33,16 @@ def load(
     before it sends one more AGV there."""
     count = np.zeros(ends.count, dtype=np.int64)
     asking: dict[int, int] = {}
-    for i in range(front.size):
-        parts = set(ends.chain(int(front[i])))
-        if want[i] >= 0:
-            parts.update(ends.chain(int(want[i])))
-            asking[int(want[i])] = asking.get(int(want[i]), 0) + 1
-        count[list(parts)] += 1
+    part = ends.part
+    for i in np.flatnonzero((part[front] >= 0) | (want >= 0)).tolist():  # the rest count nowhere
+        w = int(want[i])
+        inside = ends.chain(int(front[i]))
+        if w >= 0:
+            asking[w] = asking.get(w, 0) + 1
+            if part[w] >= 0:
+                inside = [*inside, *ends.chain(w)]
+        if inside:
+            count[list(set(inside))] += 1
     return count, asking
 
 

@@ -20,13 +20,18 @@ from __future__ import annotations
 
 import itertools
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, objmode
+from numba import NumbaWarning, njit, objmode
 from numpy.typing import NDArray
 
 from agvtwin.planning.lattice import UNREACHABLE, Lattice
+
+# The kernels release the GIL (the runtime plans in a worker thread while it takes in states);
+# reading the clock takes it back for a moment, which is what numba warns of.
+warnings.filterwarnings("ignore", "Code running in object mode won't allow", NumbaWarning)
 
 MAPF_T = "mapf_t"
 MAPF = "mapf"
@@ -144,7 +149,7 @@ def operations(model: str, depth: int) -> NDArray[np.int8]:
     return np.array([(wait,) * depth, *pool], dtype=np.int8)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _h(
     dist: NDArray[np.int32],
     exact: bool,
@@ -187,7 +192,7 @@ def _h(
     return here + best
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def score_operations(
     succ: NDArray[np.int32],
     cell: NDArray[np.int32],
@@ -271,7 +276,7 @@ def score_operations(
         n_cand[i] = count
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _mark(
     succ: NDArray[np.int32],
     cell: NDArray[np.int32],
@@ -294,7 +299,7 @@ def _mark(
             used_edge[e * depth + t] = value
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _collider(
     succ: NDArray[np.int32],
     cell: NDArray[np.int32],
@@ -329,7 +334,7 @@ def _collider(
     return found
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _try(
     r: int,
     succ: NDArray[np.int32],
@@ -400,7 +405,7 @@ def _try(
     return -1
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _reserve_all(
     succ: NDArray[np.int32],
     cell: NDArray[np.int32],
@@ -423,7 +428,7 @@ def _reserve_all(
         _mark(succ, cell, edge, ops, state[i], desire[i], i if on else -1, used_pos, used_edge)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def epibt_sweeps(
     succ: NDArray[np.int32],
     cell: NDArray[np.int32],
@@ -490,7 +495,7 @@ def epibt_sweeps(
     return changed
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def epibt_lns(
     succ: NDArray[np.int32],
     cell: NDArray[np.int32],

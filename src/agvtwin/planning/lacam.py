@@ -34,7 +34,7 @@ RESTART_RATE = 0.001  # LaCAM3: re-insert the start node instead of a revisited 
 MEMORY_BUDGET = 1.5 * 2**30  # bytes for the node arrays
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _splitmix(x: np.uint64) -> np.uint64:
     x = (x + np.uint64(0x9E3779B97F4A7C15)) & np.uint64(0xFFFFFFFFFFFFFFFF)
     x = ((x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)) & np.uint64(0xFFFFFFFFFFFFFFFF)
@@ -42,7 +42,7 @@ def _splitmix(x: np.uint64) -> np.uint64:
     return x ^ (x >> np.uint64(31))
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _hash(Q: NDArray[np.int32], v_count: int) -> np.uint64:
     h = np.uint64(0)
     for i in range(Q.size):
@@ -50,7 +50,7 @@ def _hash(Q: NDArray[np.int32], v_count: int) -> np.uint64:
     return h | np.uint64(1)  # 0 marks an empty slot
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _lookup(
     ht_key: NDArray[np.uint64],
     ht_val: NDArray[np.int32],
@@ -77,7 +77,7 @@ def _lookup(
         slot = (slot + 1) & mask
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def rehash(
     ht_key: NDArray[np.uint64],
     ht_val: NDArray[np.int32],
@@ -96,7 +96,7 @@ def rehash(
             new_val[slot] = ht_val[s]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def rotates(C: NDArray[np.int32], Q: NDArray[np.int32], occ: NDArray[np.int32]) -> bool:
     """Whether some AGVs move from ``C`` to ``Q`` in a cycle, each into the vertex the next
     leaves (``occ``: all NIL on entry and on return)."""
@@ -122,7 +122,7 @@ def rotates(C: NDArray[np.int32], Q: NDArray[np.int32], occ: NDArray[np.int32]) 
     return found
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _edge_cost(a: NDArray[np.int32], b: NDArray[np.int32], goals: NDArray[np.int32]) -> int:
     """Agents that are not resting at their goal along a transition (LaCAM*'s sum of loss)."""
     cost = 0
@@ -132,12 +132,12 @@ def _edge_cost(a: NDArray[np.int32], b: NDArray[np.int32], goals: NDArray[np.int
     return cost
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _set_order(prio: NDArray[np.float32], order: NDArray[np.int32]) -> None:
     order[:] = np.argsort(-prio, kind="mergesort").astype(np.int32)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _add_edge(
     a: int,
     b: int,
@@ -161,7 +161,7 @@ def _add_edge(
     nb_head[a] = e
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def search(
     nbr: NDArray[np.int32],
     dist: NDArray[np.int32],
@@ -374,7 +374,7 @@ def search(
     return RUNNING
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _rewrite(
     start: int,
     g: NDArray[np.int64],

@@ -66,7 +66,7 @@ def lattice_of(graph: FloorGraph) -> Lattice:
     return Lattice(vertex_of_zone, zone_of_vertex, np.ascontiguousarray(nbr))
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def bfs_avoiding(
     nbr: NDArray[np.int32], source: int, blocked: NDArray[np.bool_]
 ) -> NDArray[np.int32]:
@@ -104,7 +104,7 @@ def distance_table(lattice: Lattice, goals: NDArray[np.int32]) -> NDArray[np.int
     return rows[inverse]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def rotation_distances(nbr: NDArray[np.int32], goal: int) -> NDArray[np.int32]:
     """Steps from every state ``4*v + heading`` to ``goal`` (any heading) when a 90-degree turn
     and a move forward each take one step (the MAPF_T action model; headings E, S, W, N)."""
@@ -138,7 +138,7 @@ def rotation_distances(nbr: NDArray[np.int32], goal: int) -> NDArray[np.int32]:
     return dist
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def weighted_rotation_distances(
     nbr: NDArray[np.int32], goal: int, forward_cost: NDArray[np.int32], turn_cost: int
 ) -> NDArray[np.int32]:
@@ -187,7 +187,7 @@ def weighted_rotation_distances(
     return dist
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def weighted_distances(
     nbr: NDArray[np.int32], goal: int, forward_cost: NDArray[np.int32]
 ) -> NDArray[np.int32]:

@@ -71,7 +71,7 @@ class PaperOutcome:
     replans: int = 0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def shortest_walks(
     nbr: NDArray[np.int32],
     dist: NDArray[np.int32],

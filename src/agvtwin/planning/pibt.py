@@ -35,13 +35,13 @@ def pibt_workspace(n_agents: int, n_vertices: int) -> dict[str, NDArray[np.int32
     }
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def seed_kernels(seed: int) -> None:
     """Seed numba's random generator, which the kernels' tie-breaking draws from."""
     np.random.seed(seed)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _candidates(
     i: int, v: int, nbr: NDArray[np.int32], dist: NDArray[np.int32], out: NDArray[np.int32]
 ) -> int:
@@ -68,7 +68,7 @@ def _candidates(
     return k
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _degree(nbr: NDArray[np.int32], v: int) -> int:
     k = 0
     for d in range(4):
@@ -77,7 +77,7 @@ def _degree(nbr: NDArray[np.int32], v: int) -> int:
     return k
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _exits(
     nbr: NDArray[np.int32],
     goals: NDArray[np.int32],
@@ -100,7 +100,7 @@ def _exits(
     return count, last
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _swap_required(
     nbr: NDArray[np.int32],
     dist: NDArray[np.int32],
@@ -130,7 +130,7 @@ def _swap_required(
     )
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _swap_possible(
     nbr: NDArray[np.int32],
     goals: NDArray[np.int32],
@@ -150,7 +150,7 @@ def _swap_possible(
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _swap_partner(
     i: int,
     nbr: NDArray[np.int32],
@@ -189,7 +189,7 @@ def _swap_partner(
     return NIL
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _open_level(
     sp: int,
     i: int,
@@ -220,7 +220,7 @@ def _open_level(
                 cand[sp, a], cand[sp, k - 1 - a] = cand[sp, k - 1 - a], cand[sp, a]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _push(
     root: int,
     nbr: NDArray[np.int32],
@@ -312,7 +312,7 @@ def _push(
         child_ok = 0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def pibt_step(
     nbr: NDArray[np.int32],
     dist: NDArray[np.int32],
@@ -388,7 +388,7 @@ def pibt_step(
     return ok
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _pibt_run(
     nbr: NDArray[np.int32],
     dist: NDArray[np.int32],

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 NIL = -1
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _heap_push(
     keys: NDArray[np.int64], vals: NDArray[np.int64], size: int, key: int, val: int
 ) -> int:
@@ -33,7 +33,7 @@ def _heap_push(
     return size + 1
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _heap_pop(keys: NDArray[np.int64], vals: NDArray[np.int64], size: int) -> tuple[int, int]:
     val = vals[0]
     size -= 1
@@ -55,7 +55,7 @@ def _heap_pop(keys: NDArray[np.int64], vals: NDArray[np.int64], size: int) -> tu
     return int(val), size
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def space_time_astar(
     nbr: NDArray[np.int32],
     dist_to_goal: NDArray[np.int32],

@@ -14,6 +14,8 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import replace
+from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -52,6 +54,19 @@ from agvtwin.sim.state import (
     Setup,
     SimOptions,
 )
+
+_ENTERED_BY = [Place(opposite(d)) for d in range(4)]
+"""The border by which an AGV enters a zone, by the direction it drives in."""
+_YAW = [yaw_of(h) for h in range(4)]
+_moves = lru_cache(maxsize=None)(transition)
+"""The border state machine's transitions (pure: each worked out once)."""
+
+
+class _Shape(NamedTuple):
+    p: Primitive
+    limit: float
+    need: float
+    release: float
 
 
 class FirstLayer:
@@ -96,6 +111,11 @@ class FirstLayer:
         headroom the turn's own profile keeps (it slows down to that within the turn)."""
         self.reach = params.footprint_radius + TRACKING
         """How far an AGV reaches from its path: its footprint plus the tracking error."""
+        self._nbr: list[list[int]] = self.lattice.nbr.tolist()
+        cx, cy = self.centre(np.arange(self.lattice.n_vertices, dtype=np.int32))
+        self._cx: list[float] = cx.tolist()
+        self._cy: list[float] = cy.tolist()
+        self._shapes: dict[tuple[Maneuver, int], _Shape] = {}
         starts = control.starts
         n = self.n = control.n
         self.cut_at = np.full(n, -1, dtype=np.int64)  # each AGV's blocked exit when aborting
@@ -151,7 +171,18 @@ class FirstLayer:
         return (b + 0.5) * self.size, -(a + 0.5) * self.size
 
     def _direction(self, v: int, u: int) -> int:
-        return int(np.flatnonzero(self.lattice.nbr[v] == u)[0])
+        return self._nbr[v].index(u)
+
+    def _shape(self, m: Maneuver, zone: int) -> _Shape:
+        """Maneuver ``m``'s geometry in ``zone``, its speed limit and where along it the AGV
+        needs the zone ahead and has left the one behind (worked out once per pair)."""
+        key = (m, zone)
+        shape = self._shapes.get(key)
+        if shape is None:
+            p = primitive(m, (self._cx[zone], self._cy[zone]), self.size)
+            shape = _Shape(p, self._limit(p), need_at(p, self.reach), release_at(p, self.reach))
+            self._shapes[key] = shape
+        return shape
 
     # what the second layer asks of it (control.words.Vehicles) --------------------------------
 
@@ -167,16 +198,16 @@ class FirstLayer:
 
     def _set(self, i: int, m: Maneuver, zone: int, exit_to: int) -> None:
         """Make ``m`` (in ``zone``, leaving to ``exit_to``) AGV i's current maneuver."""
-        cx, cy = self.centre(zone)
-        p = primitive(m, (float(cx), float(cy)), self.size)
+        shape = self._shape(m, zone)
+        p = shape.p
         self.kind[i] = int(m.kind)
         self.px[i], self.py[i], self.pyaw[i] = p.x, p.y, p.yaw
         self.plen[i], self.pcurv[i] = p.length, p.curvature
-        self.spin_to[i] = yaw_of(m.turn_to)
-        self.limit[i] = self._limit(p)
+        self.spin_to[i] = _YAW[m.turn_to]
+        self.limit[i] = shape.limit
         self.exit[i] = exit_to
-        self.need[i] = need_at(p, self.reach)
-        self.release[i] = release_at(p, self.reach)
+        self.need[i] = shape.need
+        self.release[i] = shape.release
         self.sigma[i] = 0.0
         self.heading[i] = m.turn_to if m.kind == Kind.SPIN else m.heading
         self.control.dirty[i] = True
@@ -198,7 +229,7 @@ class FirstLayer:
             self.zone[i] = self.exit[i]
             self.behind[i] = old
             d = self._direction(old, int(self.exit[i]))
-            self.place[i] = Place(opposite(d))
+            self.place[i] = _ENTERED_BY[d]
             self.heading[i] = d
         elif kind == int(Kind.STOP):
             self.place[i] = Place.CENTRE
@@ -227,19 +258,19 @@ class FirstLayer:
         route = self.control.route[i]
         if route and isinstance(route[0], int):
             u = int(route[0])
-            moves, _ = transition(place, heading, self._direction(zone, u), self.params.can_spin)
+            moves, _ = _moves(place, heading, self._direction(zone, u), self.params.can_spin)
             if moves[0].kind in TURNS and not (self.holds(i, u) and self._slow_for(i, 0.0)):
                 # a turning AGV reaches into the zones before and after at once: without the
                 # one after, stop at the centre (clear of both) and go on from there; so too
                 # when the turn came into the route too late to slow down for it
-                self.todo[i].append((transition(place, heading, STAY)[0][0], zone, -1))
+                self.todo[i].append((_moves(place, heading, STAY)[0][0], zone, -1))
                 return
             route.popleft()
             self.control.pending[i] -= 1
             for m in moves:
                 self.todo[i].append((m, zone, u if m.exit != STAY else -1))
         elif place != Place.CENTRE:  # the route ends, or a station comes: stop at the centre
-            moves, _ = transition(place, heading, STAY)
+            moves, _ = _moves(place, heading, STAY)
             self.todo[i].append((moves[0], zone, -1))
         elif route:  # at the centre with a station visit next
             assert isinstance(route[0], Dwell)
@@ -282,7 +313,13 @@ class FirstLayer:
     def holds(self, i: int, v: int) -> bool:
         """Whether AGV i may drive into zone v now, as the AGV knows it (see
         :meth:`seen`)."""
-        return bool(self.seen(np.array([i]), np.array([v]))[0])
+        r = self.control.reservations
+        if r.head[v] != i or self.control.blocked[v]:
+            return False
+        latency = self.link.options.latency
+        if latency > 0 and not r.since[v] + latency <= self.t + 1e-9:
+            return False
+        return not self.link.in_flight or (i, v) not in self.link.in_flight
 
     def seen(self, agvs: NDArray[np.int64], zones: NDArray[np.int64]) -> NDArray[np.bool_]:
         """Whether each AGV may drive into its zone now, as it knows it: the twin gave it the
@@ -347,7 +384,7 @@ class FirstLayer:
         offset = float(self.plen[i])
         zone = int(self.exit[i])
         d = self._direction(int(self.zone[i]), zone)
-        place, heading = Place(opposite(d)), d
+        place, heading = _ENTERED_BY[d], d
         ahead: list[tuple[Maneuver, int, int]] = list(self.todo[i])
         k = 0
         stop = offset
@@ -356,15 +393,15 @@ class FirstLayer:
             if not ahead:
                 entry = next(entries, None)
                 if isinstance(entry, int):
-                    moves, _ = transition(
+                    moves, _ = _moves(
                         place, heading, self._direction(zone, entry), self.params.can_spin
                     )
                     ahead = [(m, zone, entry if m.exit != STAY else -1) for m in moves]
                 else:  # route end or a station: a stop at this zone's centre
-                    ahead = [(transition(place, heading, STAY)[0][0], zone, -1)]
+                    ahead = [(_moves(place, heading, STAY)[0][0], zone, -1)]
             m, mzone, exit_to = ahead.pop(0)
-            cx, cy = self.centre(mzone)
-            p = primitive(m, (float(cx), float(cy)), self.size)
+            shape = self._shape(m, mzone)
+            p = shape.p
             if m.kind in (Kind.SPIN, Kind.WAIT):
                 stop = offset
                 break
@@ -372,7 +409,7 @@ class FirstLayer:
                 stop = offset + self.size / 2  # too fast for it: a stop at the centre (_expand)
                 break
             self.cap_start[i, k] = offset
-            self.cap_limit[i, k] = self._limit(p)
+            self.cap_limit[i, k] = shape.limit
             if m.kind == Kind.STOP:  # the route may yet go on with a turn from here
                 self.cap_limit[i, k] = min(self.cap_limit[i, k], self.turn_entry)
             if self.link.options.first_in_twin:  # the trajectory the twin sends
@@ -384,12 +421,12 @@ class FirstLayer:
                 stop = offset + self.size / 2  # it will stop at the centre (see _expand)
                 break
             if exit_to >= 0 and not self.holds(i, exit_to):
-                stop = offset + need_at(p, self.reach) - MARGIN
+                stop = offset + shape.need - MARGIN
                 break
             offset += p.length
             stop = offset
             if exit_to >= 0:
-                place, heading, zone = Place(opposite(m.exit)), m.exit, exit_to
+                place, heading, zone = _ENTERED_BY[m.exit], m.exit, exit_to
         self.stop[i] = stop
 
     def reference(self) -> Reference:
@@ -429,16 +466,16 @@ class FirstLayer:
         elif self.exit[i] >= 0:
             out.append((int(self.exit[i]), float(self.need[i]) - sigma, "exit", 0))
             d = self._direction(zone, int(self.exit[i]))
-            zone, place, heading = int(self.exit[i]), Place(opposite(d)), d
+            zone, place, heading = int(self.exit[i]), _ENTERED_BY[d], d
         elif kind == int(Kind.STOP):
             place = Place.CENTRE
         planned = [(m, z, e, "todo", k) for k, (m, z, e) in enumerate(self.todo[i])]
         for m, mzone, ex, where, k in planned:
-            cx, cy = self.centre(mzone)
-            p = primitive(m, (float(cx), float(cy)), self.size)
+            shape = self._shape(m, mzone)
+            p = shape.p
             if ex >= 0:
-                out.append((ex, offset + need_at(p, self.reach), where, k))
-                zone, place, heading = ex, Place(opposite(m.exit)), m.exit
+                out.append((ex, offset + shape.need, where, k))
+                zone, place, heading = ex, _ENTERED_BY[m.exit], m.exit
             elif m.kind == Kind.STOP:
                 place = Place.CENTRE
             elif m.kind == Kind.SPIN:
@@ -448,17 +485,15 @@ class FirstLayer:
             if not isinstance(entry, int):
                 offset += self.size  # a station visit: it stands there first
                 continue
-            moves, _ = transition(
-                place, heading, self._direction(zone, entry), self.params.can_spin
-            )
-            cx, cy = self.centre(zone)
+            moves, _ = _moves(place, heading, self._direction(zone, entry), self.params.can_spin)
             for m in moves:
-                p = primitive(m, (float(cx), float(cy)), self.size)
+                shape = self._shape(m, zone)
+                p = shape.p
                 if m.exit != STAY:
-                    out.append((entry, offset + need_at(p, self.reach), "route", k))
+                    out.append((entry, offset + shape.need, "route", k))
                 offset += p.length
             d = self._direction(zone, entry)
-            zone, place, heading = entry, Place(opposite(d)), d
+            zone, place, heading = entry, _ENTERED_BY[d], d
         return out
 
     def cut(self, i: int, closed: NDArray[np.bool_]) -> int | None:

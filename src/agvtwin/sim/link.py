@@ -86,9 +86,12 @@ class LinkOptions:
         return "first" in self.layers
 
 
+_COMPACT = json.JSONEncoder(separators=(",", ":"))  # made once: json.dumps makes one per call
+
+
 def size_of(payload: object) -> int:
     """Bytes of a message as compact JSON."""
-    return len(json.dumps(payload, separators=(",", ":")))
+    return len(_COMPACT.encode(payload))
 
 
 class Link:

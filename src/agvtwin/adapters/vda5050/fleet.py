@@ -214,6 +214,9 @@ class FleetFigures:
     """Messages refused for a value the schema or the vehicle's factsheet does not allow."""
     stale: int = 0
     """Messages ignored because their ``headerId`` went back without a reconnection."""
+    skipped: int = 0
+    r"""States that never arrived: the ``headerId``\ s a vehicle's states skipped (counted from
+    the last one it sent; a reconnection starts the count anew)."""
     unknown_orders: int = 0
     """States naming an order the master never sent that vehicle."""
     zone_sets: int = 0
@@ -599,6 +602,8 @@ class Vda5050Fleet:
         vehicle that restarted without saying so)."""
         last = a.header_ids.get(kind)
         if last is None or header_id > last:
+            if kind == "state" and last is not None:
+                self.figures.skipped += header_id - last - 1
             a.header_ids[kind] = header_id
             a.behind.pop(kind, None)
             return True
