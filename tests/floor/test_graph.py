@@ -157,3 +157,18 @@ def test_a_point_off_the_grid_gives_a_clear_no_path_error() -> None:
     g = _graph(["..."])
     with pytest.raises(NoPathError, match="no zone given"):
         shortest_path(g, 0, g.zone_at(10.0, 10.0))  # type: ignore[arg-type]
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    arrays(np.bool_, st.tuples(st.integers(1, 12), st.integers(1, 12))),
+    st.sampled_from([0.0, 1.0, 2.5]),
+)
+def test_the_numpy_and_the_numba_build_of_h_give_the_same_arrays(free, wait) -> None:
+    from agvtwin.floor.eq1 import adjacency_arrays
+    from agvtwin.floor.graph import _adjacency_arrays
+
+    for ours, theirs in zip(
+        _adjacency_arrays(free, wait), adjacency_arrays(free, wait), strict=True
+    ):
+        assert ours.dtype == theirs.dtype and np.array_equal(ours, theirs)

@@ -204,10 +204,7 @@ def _measure(
             error = run.error
             down = [p for p in sims if p.poll() is not None]
         finally:
-            for p in sims:
-                p.terminate()
-            for p in sims:
-                p.wait(timeout=20)
+            _stop(sims)
             run.stop()
     if error is not None:
         raise RuntimeError(f"the live twin stopped: {error}")
@@ -237,6 +234,20 @@ def _measure(
         "rss_mib_max": max(rss) if rss else None,
         "samples": samples,
     }
+
+
+def _stop(processes: list[subprocess.Popen[bytes]], grace: float = 20.0) -> None:
+    """Stop the ``agv-sim`` processes: SIGTERM, and SIGKILL for those still there after
+    ``grace`` seconds (a thousand vehicles saying OFFLINE can take a while)."""
+    for p in processes:
+        p.terminate()
+    until = time.monotonic() + grace
+    for p in processes:
+        try:
+            p.wait(timeout=max(0.1, until - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
 
 
 def _p99(delays: NDArray[np.float64]) -> float | None:

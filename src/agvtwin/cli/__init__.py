@@ -10,8 +10,10 @@ status 2, without a traceback.
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 import time
+from pathlib import Path
 
 import typer
 import typer.main
@@ -113,9 +115,21 @@ _begun = time.monotonic()
 
 
 def since_start() -> float:
-    """Seconds since the command began (:func:`main` was entered; the subcommand's imports
-    come after): what a time limit of the whole command has spent before its own work."""
-    return time.monotonic() - _begun
+    """Seconds since the process began (the interpreter's start and the imports before
+    :func:`main` included, where the system says: Linux's ``/proc``; else since :func:`main`
+    was entered): what a time limit of the whole command has spent before its own work."""
+    return max(time.monotonic() - _begun, _process_age())
+
+
+def _process_age() -> float:
+    """Seconds since this process was started, from ``/proc`` (0 where there is none)."""
+    try:
+        stat = Path("/proc/self/stat").read_text()
+        uptime = float(Path("/proc/uptime").read_text().split()[0])
+        started = int(stat[stat.rindex(")") + 2 :].split()[19])  # field 22, in clock ticks
+        return max(0.0, uptime - started / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError):
+        return 0.0
 
 
 def main() -> None:

@@ -108,7 +108,6 @@ def floor_command(
 ) -> None:
     """Cut a floor map into zones and build its graph model (the adjacency matrix H of eq. 1)."""
     from agvtwin.floor.example import example_map_path  # here: --help need not load them
-    from agvtwin.floor.export import write_floor
     from agvtwin.floor.model import FloorOptions, build_floor
     from agvtwin.floor.readers import read_map
 
@@ -137,8 +136,12 @@ def floor_command(
             f"{model.zones.zone_size:g} m",
             file=sys.stderr,
         )
-    for target in [*(out or []), *([png] if png else [])]:
-        write_floor(model, target)
+    targets = [*(out or []), *([png] if png else [])]
+    if targets:
+        from agvtwin.floor.export import write_floor  # only then: its formats load scipy.io
+
+        for target in targets:
+            write_floor(model, target)
     if as_json:
         print(dumps(model.summary()))
     else:

@@ -17,9 +17,11 @@ from agvtwin.planning.scen import read_scen
 from agvtwin.planning.solution_io import header, write_solution
 from agvtwin.strict_json import dumps
 
-WRITING = 0.3
-"""Seconds kept from the time limit for starting Python (before the command begins) and
-writing the result."""
+FINISHING = 0.5
+"""Seconds kept from the time limit for what comes after the planner: validating the plan,
+writing it, the interpreter's exit (measured: 0.2 to 0.5 s with 500 to 1,000 AGVs)."""
+FINISHING_SHARE = 0.03
+"""And this share of the limit on top (the planner's own clock overruns it a little)."""
 
 
 def plan_command(
@@ -84,10 +86,11 @@ def plan_command(
     goals = scenario.goals[:count, 0] * m + scenario.goals[:count, 1]
     instance = Instance(graph, starts, goals)
     console = make_console()
-    # the limit holds for the whole command, start-up and reading the map included: the
-    # planner gets what is left of it, less a little for starting Python and writing the
-    # result (a tenth of it at least: a limit the start-up took is overrun, not refused)
-    left = max(time_limit / 10, time_limit - since_start() - WRITING)
+    # the limit holds for the whole command, the interpreter's start and reading the map
+    # included: the planner gets what is left of it, less what validating and writing the
+    # result take (a tenth of it at least: a limit the start-up took is overrun, not refused)
+    finishing = FINISHING + FINISHING_SHARE * time_limit
+    left = max(time_limit / 10, time_limit - since_start() - finishing)
     options = PlanOptions(planner=planner, time_limit=left, seed=seed)
     if as_json:
         result = plan(instance, options)

@@ -14,18 +14,21 @@ the same off-diagonal pattern, for planners that want more than hop counts.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 from scipy import sparse
-from scipy.sparse import csgraph
 
 from agvtwin.errors import NoPathError, ParameterError
 from agvtwin.floor.domain import Zone, ZoneGeometry
+
+KERNEL_ZONES = 2_000_000
+"""Zones from which H is built by the numba kernels of :mod:`agvtwin.floor.eq1` (the same
+arrays): below, numpy is faster than loading numba (0.3 s; unless it is loaded already)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,75 +203,45 @@ def build_graph(free: NDArray[np.bool_], geometry: ZoneGeometry, wait: float = 1
     n, m = free.shape
     if 5 * n * m >= 2**31 - 1:  # H has up to 5 entries a row, indexed with int32
         raise ParameterError(f"{n}x{m} zones are too many for one graph; use a larger zone size")
-    # The arrays are allocated here, not inside the kernels: numpy asks the kernel for huge
-    # pages for large arrays, which makes first-touch page faults several times cheaper.
-    self_loop = wait != 0
-    indptr = np.empty(n * m + 1, dtype=np.int32)
-    _eq1_row_counts(free, self_loop, indptr)
-    indices = np.empty(int(indptr[-1]), dtype=np.int32)
-    data = np.ones(int(indptr[-1]), dtype=np.float64)
-    _eq1_fill(free, float(wait), self_loop, indptr, indices, data)
+    if n * m >= KERNEL_ZONES or "numba" in sys.modules:
+        from agvtwin.floor.eq1 import adjacency_arrays  # numba: loaded only when it pays
+
+        data, indices, indptr = adjacency_arrays(free, float(wait))
+    else:
+        data, indices, indptr = _adjacency_arrays(free, float(wait))
     h = sparse.csr_array((data, indices, indptr), shape=(n * m, n * m))
     h.has_sorted_indices = True
     return FloorGraph(free, float(wait), geometry, h)
 
 
-@njit(cache=True)
-def _eq1_row_counts(free: NDArray[np.bool_], self_loop: bool, indptr: NDArray[np.int32]) -> None:
-    """First pass: ``indptr`` of H, from the number of entries of every row."""
+def _adjacency_arrays(
+    free: NDArray[np.bool_], wait: float
+) -> tuple[NDArray[np.float64], NDArray[np.int32], NDArray[np.int32]]:
+    """H's CSR arrays (data, indices, indptr) with numpy (see :mod:`agvtwin.floor.eq1`)."""
     n, m = free.shape
-    indptr[0] = 0
-    for a in range(n):
-        for b in range(m):
-            count = 0
-            if free[a, b]:
-                count = 1 if self_loop else 0
-                count += a > 0 and free[a - 1, b]
-                count += b > 0 and free[a, b - 1]
-                count += b + 1 < m and free[a, b + 1]
-                count += a + 1 < n and free[a + 1, b]
-            indptr[a * m + b + 1] = indptr[a * m + b] + count
-
-
-@njit(cache=True)
-def _eq1_fill(
-    free: NDArray[np.bool_],
-    wait: float,
-    self_loop: bool,
-    indptr: NDArray[np.int32],
-    indices: NDArray[np.int32],
-    data: NDArray[np.float64],
-) -> None:
-    """Second pass: each row's columns in ascending order, up (i-m), left (i-1), self (i),
-    right (i+1), down (i+m), so the CSR arrays come out sorted; ``data`` is 1 but W on the
-    diagonal."""
-    n, m = free.shape
-    for a in range(n):
-        for b in range(m):
-            if not free[a, b]:
-                continue
-            i = a * m + b
-            p = indptr[i]
-            if a > 0 and free[a - 1, b]:
-                indices[p] = i - m
-                p += 1
-            if b > 0 and free[a, b - 1]:
-                indices[p] = i - 1
-                p += 1
-            if self_loop:
-                indices[p] = i
-                data[p] = wait
-                p += 1
-            if b + 1 < m and free[a, b + 1]:
-                indices[p] = i + 1
-                p += 1
-            if a + 1 < n and free[a + 1, b]:
-                indices[p] = i + m
+    # Each zone's row holds up (i-m), left (i-1), self (i), right (i+1), down (i+m), in that
+    # (ascending) order, so the CSR arrays come out sorted: ``data`` is 1 but W on the diagonal.
+    there = np.zeros((n, m, 5), dtype=np.bool_)
+    there[1:, :, 0] = free[1:] & free[:-1]
+    there[:, 1:, 1] = free[:, 1:] & free[:, :-1]
+    there[:, :, 2] = free & (wait != 0)
+    there[:, :-1, 3] = free[:, :-1] & free[:, 1:]
+    there[:-1, :, 4] = free[:-1] & free[1:]
+    per_row = there.reshape(n * m, 5)
+    indptr = np.zeros(n * m + 1, dtype=np.int32)
+    np.cumsum(per_row.sum(axis=1, dtype=np.int32), out=indptr[1:])
+    rows, which = np.nonzero(per_row)
+    step = np.array([-m, -1, 0, 1, m], dtype=np.int32)
+    indices = (rows.astype(np.int32) + step[which]).astype(np.int32)
+    data = np.where(which == 2, wait, 1.0)
+    return data, indices, indptr
 
 
 def distances_from(graph: FloorGraph, source: int) -> NDArray[np.float64]:
     """Shortest-path cost from one zone to every zone (``inf`` where unreachable)."""
     _check_free(graph, source)
+    from scipy.sparse import csgraph  # here: it loads scipy.linalg, which the floor needs not
+
     return np.asarray(csgraph.dijkstra(graph.adjacency, directed=True, indices=source))
 
 
@@ -280,6 +253,8 @@ def shortest_path(graph: FloorGraph, start: int, goal: int) -> list[int]:
     """
     _check_free(graph, start)
     _check_free(graph, goal)
+    from scipy.sparse import csgraph
+
     dist, pred = csgraph.dijkstra(
         graph.adjacency, directed=True, indices=start, return_predecessors=True
     )
