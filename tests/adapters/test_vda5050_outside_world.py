@@ -215,3 +215,18 @@ def test_a_2_0_vehicles_paused_action_is_read_as_2_0_says():
                         json.dumps(message).encode())  # fmt: skip
     floor.fleet.take_in()
     assert floor.fleet.figures.refused == 1
+
+
+def test_states_that_never_arrive_are_counted_from_the_gaps_in_their_header_ids():
+    floor = _floor()
+    floor.run(10.0)
+    v, headers = floor.vehicles["agv-1"], floor.headers["agv-1"]
+    state_topic = topic("uagv", "v2", "agvtwin", "agv-1", "state")
+    before = floor.fleet.figures.skipped
+    for _ in range(3):
+        headers.next("state")  # sent, and lost on the way
+    floor.fleet.receive(state_topic, v.state(headers.next("state")).encode())
+    floor.fleet.take_in()
+    assert floor.fleet.figures.skipped == before + 3
+    floor.run(10.0)
+    assert floor.fleet.figures.skipped == before + 3  # the states that came since: none lost

@@ -38,6 +38,9 @@ class Pose:
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Map points from this pose's local frame into the world frame."""
         c, s = math.cos(self.yaw), math.sin(self.yaw)
+        if isinstance(local_x, float | int) and isinstance(local_y, float | int):  # one point:
+            lx, ly = float(local_x), float(local_y)  # the same arithmetic, without numpy's
+            return np.float64(self.x + c * lx - s * ly), np.float64(self.y + s * lx + c * ly)
         lx, ly = np.asarray(local_x, dtype=np.float64), np.asarray(local_y, dtype=np.float64)
         return self.x + c * lx - s * ly, self.y + s * lx + c * ly
 
@@ -46,6 +49,9 @@ class Pose:
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Map points from the world frame into this pose's local frame."""
         c, s = math.cos(self.yaw), math.sin(self.yaw)
+        if isinstance(world_x, float | int) and isinstance(world_y, float | int):  # one point
+            px, py = float(world_x) - self.x, float(world_y) - self.y
+            return np.float64(c * px + s * py), np.float64(-s * px + c * py)
         dx = np.asarray(world_x, dtype=np.float64) - self.x
         dy = np.asarray(world_y, dtype=np.float64) - self.y
         return c * dx + s * dy, -s * dx + c * dy

@@ -167,7 +167,7 @@ def _trimmed(zones: NDArray[np.int64]) -> NDArray[np.int64]:
 _compiled = False
 
 
-def _compile_kernels() -> None:
+def compile_kernels() -> None:
     """Compile (or load from numba's cache) every planner kernel once per process, on a tiny
     floor, so that the time limit is spent planning, not compiling."""
     global _compiled
@@ -199,7 +199,7 @@ def plan(instance: Instance, options: PlanOptions = PlanOptions()) -> PlanResult
         raise ParameterError(
             f"time limit must be a finite number of seconds > 0, got {options.time_limit}"
         )
-    _compile_kernels()
+    compile_kernels()
     t0 = time.perf_counter()
     prepared = prepare(instance)
     t_planner = time.perf_counter()

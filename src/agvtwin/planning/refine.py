@@ -151,6 +151,8 @@ def refine(
             table.remove(int(i))
         new: list[tuple[NDArray[np.int32], int]] = []
         for i in rng.permutation(chosen):
+            if time.perf_counter() >= deadline:  # a group of 1,000 AGVs' searches can take
+                break  # half a second: the deadline is kept within one search (undone below)
             found = table.replan(int(i), int(starts[i]))
             if found is None:
                 break

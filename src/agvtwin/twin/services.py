@@ -327,16 +327,16 @@ def deviation(agv: AgvTwin, graph: FloorGraph) -> float:
     """Metres the AGV's reported position lies outside the zones it is in and goes to next
     (the first two of its path; 0 inside them or without a path)."""
     g = graph.geometry
-    off = math.inf
+    if not agv.path:
+        return 0.0
+    lx, ly = (float(v) for v in g.corner.invert(float(agv.x), float(agv.y)))  # zone-aligned
+    size, off = g.zone_size, math.inf
     for a, b in agv.path[:2]:
-        cx, cy = (float(v) for v in g.centres(a, b))
-        lx, ly = g.corner.invert(agv.x, agv.y)  # zone-aligned axes
-        zx, zy = g.corner.invert(cx, cy)
-        half = g.zone_size / 2
-        dx = max(abs(float(lx) - float(zx)) - half, 0.0)
-        dy = max(abs(float(ly) - float(zy)) - half, 0.0)
+        zx, zy = (b + 0.5) * size, -(a + 0.5) * size  # the zone's centre on those axes
+        dx = max(abs(lx - zx) - size / 2, 0.0)
+        dy = max(abs(ly - zy) - size / 2, 0.0)
         off = min(off, math.hypot(dx, dy))
-    return 0.0 if math.isinf(off) else off
+    return off
 
 
 @dataclass
