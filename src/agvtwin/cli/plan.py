@@ -20,7 +20,7 @@ from agvtwin.strict_json import dumps
 FINISHING = 0.5
 """Seconds kept from the time limit for what comes after the planner: validating the plan,
 writing it, the interpreter's exit (measured: 0.2 to 0.5 s with 500 to 1,000 AGVs)."""
-FINISHING_SHARE = 0.03
+FINISHING_SHARE = 0.05
 """And this share of the limit on top (the planner's own clock overruns it a little)."""
 
 
