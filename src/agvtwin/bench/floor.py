@@ -121,6 +121,19 @@ def bench_map(
     )
 
 
+def write_synthetic_map(folder: Path, size: int) -> tuple[Path, Path]:
+    """A :func:`synthetic_warehouse` of ``size`` pixels a side as a ROS map in ``folder``
+    (0.05 m a pixel); returns the YAML's and the image's paths."""
+    image = folder / "synthetic.pgm"
+    write_pgm(image, synthetic_warehouse(size))
+    spec = folder / "synthetic.yaml"
+    spec.write_text(
+        "image: synthetic.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n"
+        "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
+    return spec, image
+
+
 def run_floor_bench(
     aws_map: Path | None, size: int, repeat: int, workdir: Path | None = None
 ) -> list[FloorBenchResult]:
@@ -130,13 +143,7 @@ def run_floor_bench(
         image = aws_map.parent / yaml.safe_load(aws_map.read_text())["image"]
         results.append(bench_map("aws_small_warehouse/002", aws_map, image, 1.0, repeat))
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
-        big = Path(tmp) / "synthetic.pgm"
-        write_pgm(big, synthetic_warehouse(size))
-        yaml_path = Path(tmp) / "synthetic.yaml"
-        yaml_path.write_text(
-            "image: synthetic.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n"
-            "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
-        )
+        yaml_path, big = write_synthetic_map(Path(tmp), size)
         results.append(bench_map(f"synthetic {size}x{size}", yaml_path, big, 0.5, repeat))
     return results
 

@@ -20,9 +20,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from agvtwin.bench.floor import synthetic_warehouse
+from agvtwin.bench.floor import write_synthetic_map
 from agvtwin.bench.mapf import Case
-from agvtwin.floor.pnm import write_pgm
 
 FLOOR_SIDE = 8000
 """Pixels per side of the generated map (64 megapixels)."""
@@ -66,11 +65,7 @@ class FloorFigures:
 
 def floor_figures(workdir: Path, side: int = FLOOR_SIDE, runs: int = 3) -> FloorFigures:
     """Write a ``side`` x ``side`` warehouse map into ``workdir`` and time both processes."""
-    image = workdir / "big.pgm"
-    write_pgm(image, synthetic_warehouse(side))
-    spec = workdir / "big.yaml"
-    spec.write_text("image: big.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\n"
-                    "occupied_thresh: 0.65\nfree_thresh: 0.196\n")  # fmt: skip
+    spec, image = write_synthetic_map(workdir, side)
     read = [sys.executable, "-c", f"import numpy; numpy.fromfile({str(image)!r}, numpy.uint8)"]
     command = agvtwin("floor", str(spec), "--zone-size", "0.5")
     wall(command)  # the page cache and the kernels' cache, for both
